@@ -168,13 +168,22 @@ class ShipMotionModel:
             self._phase = self._components.phase.copy()
         self._F_prev = self._excitation_force()
 
+    @property
+    def max_drift_deg(self) -> float:
+        """The largest |beta0| accepted: the table's largest drift angle (its beta0_deg, mirrored: the tau-linear
+        terms serve both sides), at most 20 deg (first-order drift theory), at least 5 deg."""
+        b = np.abs(np.asarray(self.tables.beta0_deg, float))
+        return float(min(20.0, max(5.0, b.max() if b.size else 0.0)))
+
     def _check_beta(self, b):
-        if not math.isfinite(b) or abs(b) > 20.0:
-            raise InputError(f"drift angle {b} deg must be finite and within +-20 deg (first-order drift theory)")
+        lim = self.max_drift_deg
+        if not isinstance(b, (int, float, np.floating, np.integer)) or not math.isfinite(b) or abs(b) > lim:
+            raise InputError(f"drift angle beta0 = {b} deg must be finite and within +-{lim:g} deg (the table's "
+                             "drift range)")
         return float(b)
 
     def _check_heading(self, h):
-        if not math.isfinite(h):
+        if not isinstance(h, (int, float, np.floating, np.integer)) or not math.isfinite(h):
             raise InputError(f"heading {h} deg must be a finite number")
         return float(h)
 
@@ -236,6 +245,8 @@ class ShipMotionModel:
 
     def _discretise(self):
         Ac, Bc = self._system_matrices()
+        self._Ac, self._Bc = Ac, Bc
+        self._partial = {}  # step length -> (Phi, G0, G1) for steps other than dt (advance_to)
         self.Phi, self.G0, self.G1 = foh_discretisation(Ac, Bc, self.dt)
         # modal form of the step for block runs (run()): Phi = V diag(lam) V^-1
         lam, V = np.linalg.eig(self.Phi)
@@ -302,19 +313,46 @@ class ShipMotionModel:
     def step(self, n: int = 1):
         """Advance n steps of dt."""
         for _ in range(n):
-            vn, ve = self._course_velocity()
-            dt = self.dt
-            if self._components is not None:
-                c = self._components
-                self._phase = self._phase + dt * (c.omega + c.wavenumber * (vn * np.cos(c.direction)
-                                                                            + ve * np.sin(c.direction)))
-            self.north += vn * dt
-            self.east += ve * dt
-            self.t += dt
-            F = self._excitation_force()
-            self.state = self.Phi @ self.state + self.G0 @ self._F_prev + self.G1 @ F
-            self._F_prev = F
+            self._advance(self.dt, self.Phi, self.G0, self.G1)
         return self.outputs()
+
+    def advance_to(self, t_end: float, tol: float = 1e-9):
+        """Advance to time t_end (>= t) in steps of dt and, if t_end - t is not a whole number of steps, one shorter
+        final step, discretised exactly like dt (first-order hold) and cached per step length. Any communication
+        step of a co-simulation is therefore honoured exactly; steps shorter than dt only change the excitation's
+        piecewise-linear interpolation (error O((omega_e h)^2 / 12), below 1e-4 at dt = 0.05 s)."""
+        if not math.isfinite(t_end):
+            raise InputError(f"target time {t_end} must be finite")
+        remaining = t_end - self.t
+        if remaining < -tol:
+            raise InputError(f"target time {t_end} lies before the model time {self.t}")
+        n = int(math.floor(remaining / self.dt + tol))
+        for _ in range(n):
+            self._advance(self.dt, self.Phi, self.G0, self.G1)
+        h = t_end - self.t
+        if h > tol * max(1.0, abs(t_end)):
+            key = round(h, 12)
+            mats = self._partial.get(key)
+            if mats is None:
+                if len(self._partial) > 64:  # bounded cache: variable step sizes of an adaptive master
+                    self._partial.clear()
+                mats = self._partial[key] = foh_discretisation(self._Ac, self._Bc, h)
+            self._advance(h, *mats)
+        self.t = float(t_end) if abs(self.t - t_end) <= tol * max(1.0, abs(t_end)) else self.t
+        return self.outputs()
+
+    def _advance(self, h, Phi, G0, G1):
+        vn, ve = self._course_velocity()
+        if self._components is not None:
+            c = self._components
+            self._phase = self._phase + h * (c.omega + c.wavenumber * (vn * np.cos(c.direction)
+                                                                       + ve * np.sin(c.direction)))
+        self.north += vn * h
+        self.east += ve * h
+        self.t += h
+        F = self._excitation_force()
+        self.state = Phi @ self.state + G0 @ self._F_prev + G1 @ F
+        self._F_prev = F
 
     def run(self, n: int, chunk: int = 1024) -> dict:
         """Advance n steps with the inputs held constant, vectorised over time (same result as n calls of step(),

@@ -1,0 +1,304 @@
+"""The adapters' API: one time-domain simulation of a ship from a table file, with the inputs co-simulation and
+ROS users set (drift angle, heading, sea state), checked against the table, and the outputs in NED (the model's)
+or ENU (REP 103, hydro.frames). The CLI (`hydro simulate`), the FMU (fmu/) and the ROS 2 node (ros2_node/) all drive
+this class; none of them holds physics of its own.
+
+    sim = ShipSimulation.from_file("s175_fn015.npz", dt=0.05, heading_deg=0.0)
+    sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=90.0), ramp_s=30.0)
+    sim.set_drift(-5.0)
+    sim.advance_to(10.0)
+    sim.outputs()          # hydro.timedomain.ModelOutputs (NED position, FRD Euler angles and body velocities)
+    sim.enu()              # hydro.frames.EnuPose (REP 103)
+
+Wave directions here are compass directions the waves come FROM, in degrees clockwise from north (NED), as in
+hydro.waves and the model; `relative_wave_direction` converts the tables' relative angle chi (0 head seas, 90 from
+port) for a heading: mu = psi0 - chi. A change of sea state during a run cross-fades the old sea into the new one
+over `ramp_s` seconds (variance monotone, hydro.waves.CrossFade); the first sea state is ramped up from calm.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import waves as W
+from .frames import EnuPose, ned_to_enu
+from .timedomain import InputError, MemoryModel, ModelOutputs, ShipMotionModel
+
+__all__ = ["ShipSimulation", "RegularWaveSpec", "IrregularSeaSpec", "InputError", "relative_wave_direction",
+           "load_model_data"]
+
+# the steepest regular wave the linear model accepts (H/lambda; Stokes' limit is 1/7)
+MAX_STEEPNESS = 1.0 / 7.0
+
+
+def relative_wave_direction(heading_deg: float, chi_deg: float) -> float:
+    """Compass direction (deg, waves come from) of waves meeting a ship of heading psi0 at the tables' chi."""
+    return float((heading_deg - chi_deg) % 360.0)
+
+
+def _finite(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class RegularWaveSpec:
+    """A regular wave: amplitude [m], period [s], direction_deg (compass, comes from), phase [rad]."""
+
+    amplitude: float
+    period: float
+    direction_deg: float = 0.0
+    phase: float = 0.0
+
+
+@dataclass(frozen=True)
+class IrregularSeaSpec:
+    """An irregular sea: JONSWAP (gamma) or Pierson-Moskowitz ("pm") of significant height hs [m] and peak period
+    tp [s] from compass direction direction_deg; spreading_s = 0 for long-crested, else cos-2s spreading with
+    n_directions directions per frequency; n_frequencies frequencies; seed for reproducibility."""
+
+    hs: float
+    tp: float
+    direction_deg: float = 0.0
+    spectrum: str = "jonswap"
+    gamma: float = 3.3
+    spreading_s: float = 0.0
+    n_frequencies: int = 200
+    n_directions: int = 15
+    seed: int = 1
+
+
+@dataclass
+class _ModelData:
+    tables: object
+    memory: MemoryModel
+
+
+_CACHE: dict = {}
+_CACHE_LOCK = threading.Lock()
+
+
+def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.999) -> _ModelData:
+    """The tables of a file and the fluid-memory fit to them, cached per (file, modification time, fn, target):
+    several instances (FMU instances, resets, node restarts) share one fit. Raises hydro.tables.TableError for a
+    missing or malformed file."""
+    from .tables import TableError, load_tables
+
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise TableError(f"table file {path!r}: {exc.strerror}") from None
+    key = (os.path.abspath(path), st.st_mtime_ns, st.st_size, int(fn_index), float(r2_target))
+    with _CACHE_LOCK:
+        data = _CACHE.get(key)
+        if data is None:
+            tables = load_tables(path)
+            if not 0 <= fn_index < tables.fn.size:
+                raise InputError(f"fn_index {fn_index} outside the table's {tables.fn.size} Froude number(s)")
+            data = _ModelData(tables, MemoryModel.from_tables(tables, fn_index=fn_index, r2_target=r2_target))
+            _CACHE[key] = data
+    return data
+
+
+@dataclass
+class ShipSimulation:
+    """A time-domain simulation with checked inputs (see the module docstring)."""
+
+    tables: object
+    memory: MemoryModel
+    dt: float = 0.05
+    fn_index: int = 0
+    heading_deg: float = 0.0
+    beta0_deg: float = 0.0
+    north: float = 0.0
+    east: float = 0.0
+    model: ShipMotionModel = field(init=False, repr=False)
+
+    def __post_init__(self):
+        self.dt = _finite("dt", self.dt)
+        if not 0 < self.dt <= 1.0:
+            raise InputError(f"time step dt = {self.dt} s must lie in (0, 1] s")
+        self.model = ShipMotionModel(self.tables, self.memory, dt=self.dt, fn_index=self.fn_index,
+                                     heading_deg=_finite("heading_deg", self.heading_deg),
+                                     beta0_deg=_finite("beta0_deg", self.beta0_deg),
+                                     north=_finite("north", self.north), east=_finite("east", self.east))
+        self._sea = None          # the hydro.waves sea state driving the model
+        self._fade_end = None     # end time of a running cross-fade
+        self._fade_after = None
+        self.spec = None          # the last accepted wave spec
+
+    @classmethod
+    def from_file(cls, path: str, **kwargs) -> "ShipSimulation":
+        data = load_model_data(path, fn_index=kwargs.get("fn_index", 0))
+        return cls(data.tables, data.memory, **kwargs)
+
+    # ------------------------------------------------------------------ limits
+    @property
+    def omega_range(self) -> tuple[float, float]:
+        """Wave frequencies [rad/s] the table covers."""
+        return float(self.tables.omega[0]), float(self.tables.omega[-1])
+
+    @property
+    def period_range(self) -> tuple[float, float]:
+        lo, hi = self.omega_range
+        return 2 * math.pi / hi, 2 * math.pi / lo
+
+    @property
+    def max_drift_deg(self) -> float:
+        return self.model.max_drift_deg
+
+    @property
+    def t(self) -> float:
+        return self.model.t
+
+    # ------------------------------------------------------------------ inputs
+    def set_drift(self, beta0_deg: float):
+        """Drift angle beta0 [deg] (the paper's sign: V0 = -U beta0, negative = drifting to starboard)."""
+        self.model.set_drift(_finite("drift angle beta0", beta0_deg))
+
+    def set_heading(self, heading_deg: float):
+        """Heading psi0 of the mean course [deg, clockwise from north]."""
+        self.model.set_heading(_finite("heading", heading_deg))
+
+    def check_waves(self, spec, t_ramp: float = 0.0, t_start: float = 0.0):
+        """Raise InputError if a wave spec cannot be represented with this table; returns the sea state it
+        describes (switched on over t_ramp seconds from t_start)."""
+        if spec is None:
+            return None
+        lo, hi = self.omega_range
+        g = float(self.tables.metadata["ship"]["g"])
+        if isinstance(spec, RegularWaveSpec):
+            a = _finite("wave amplitude", spec.amplitude)
+            T = _finite("wave period", spec.period)
+            mu = _finite("wave direction", spec.direction_deg)
+            ph = _finite("wave phase", spec.phase)
+            if a < 0:
+                raise InputError(f"wave amplitude {a} m must be >= 0")
+            if T <= 0:
+                raise InputError(f"wave period {T} s must be > 0")
+            w = 2 * math.pi / T
+            Tlo, Thi = self.period_range
+            if not lo * (1 - 1e-9) <= w <= hi * (1 + 1e-9):
+                raise InputError(f"wave period {T:g} s outside the table's range {Tlo:.2f}-{Thi:.2f} s")
+            lam = 2 * math.pi * g / w**2
+            if 2 * a / lam > MAX_STEEPNESS:
+                raise InputError(f"wave amplitude {a:g} m at period {T:g} s is steeper than H/lambda = 1/7 "
+                                 f"(breaking): at most {MAX_STEEPNESS * lam / 2:.2f} m")
+            return W.RegularWave(a, T, direction_deg=mu, phase=ph, g=g, t_ramp=t_ramp, t_start=t_start)
+        if isinstance(spec, IrregularSeaSpec):
+            hs = _finite("significant wave height hs", spec.hs)
+            tp = _finite("peak period tp", spec.tp)
+            mu = _finite("wave direction", spec.direction_deg)
+            s = _finite("spreading exponent s", spec.spreading_s)
+            if spec.spectrum not in ("jonswap", "pm"):
+                raise InputError(f"spectrum must be 'jonswap' or 'pm', got {spec.spectrum!r}")
+            gamma = _finite("JONSWAP gamma", spec.gamma)
+            if hs <= 0 or tp <= 0:
+                raise InputError(f"hs = {hs} m and tp = {tp} s must be > 0")
+            if spec.spectrum == "jonswap" and not 1.0 <= gamma <= 10.0:
+                raise InputError(f"JONSWAP gamma = {gamma} must lie in [1, 10]")
+            if s < 0:
+                raise InputError(f"spreading exponent s = {s} must be >= 0 (0: long-crested)")
+            wp = 2 * math.pi / tp
+            Tlo, Thi = self.period_range
+            if not lo <= wp <= hi:
+                raise InputError(f"peak period {tp:g} s outside the table's range {Tlo:.2f}-{Thi:.2f} s")
+            for name, v, vmin, vmax in (("n_frequencies", spec.n_frequencies, 1, 5000),
+                                        ("n_directions", spec.n_directions, 1, 101)):
+                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not vmin <= v <= vmax:
+                    raise InputError(f"{name} = {v!r} must be an integer in [{vmin}, {vmax}]")
+            if isinstance(spec.seed, bool) or not isinstance(spec.seed, (int, np.integer)) or spec.seed < 0:
+                raise InputError(f"seed = {spec.seed!r} must be a non-negative integer")
+            w_range = (max(0.5 * wp, lo * 1.0001), min(5.0 * wp, hi * 0.9999))
+            if 4 * hs / (2 * math.pi * g / wp**2) > MAX_STEEPNESS:  # Hmax ~ 2 Hs against the peak wavelength
+                raise InputError(f"hs = {hs:g} m at tp = {tp:g} s is steeper than breaking waves allow")
+            kw = dict(hs=hs, tp=tp, direction_deg=mu, n_frequencies=int(spec.n_frequencies), seed=int(spec.seed),
+                      omega_range=w_range, g=g, t_ramp=t_ramp, t_start=t_start)
+            if spec.spectrum == "jonswap":
+                kw["gamma"] = gamma
+            if s > 0:
+                kw.update(spreading_s=s, n_directions=max(2, int(spec.n_directions)))
+            try:
+                return W.IrregularSea(spec.spectrum, **kw)
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"sea state: {exc}") from None
+        raise InputError(f"waves must be a RegularWaveSpec, an IrregularSeaSpec or None, got {type(spec).__name__}")
+
+    def set_waves(self, spec, ramp_s: float = 30.0):
+        """Change the sea state now: ramp up from calm (first sea) or cross-fade from the present one over ramp_s
+        seconds (0: switch at once). spec None: calm (faded out likewise)."""
+        ramp_s = _finite("ramp duration", ramp_s)
+        if ramp_s < 0:
+            raise InputError(f"ramp duration {ramp_s} s must be >= 0")
+        t0 = self.model.t
+        first = self._sea is None and self._fade_end is None
+        new = self.check_waves(spec, t_ramp=ramp_s if first else 0.0, t_start=t0)
+        self._collapse_fade(force=True)
+        if self._sea is None or ramp_s == 0:
+            sea = new
+            self._fade_end = self._fade_after = None
+        else:
+            target = new if new is not None else _Calm.like(self._sea)
+            sea = W.CrossFade(self._sea, target, t_start=t0, duration=ramp_s)
+            self._fade_end, self._fade_after = t0 + ramp_s, new
+        self._sea = sea
+        self.model.set_sea_state_with_ramp(sea)
+        self.spec = spec
+
+    def _collapse_fade(self, force=False):
+        """After a cross-fade has finished, drop the faded-out components (their gain is 0). force: a new change
+        arrives during a fade - the running fade is kept as the 'before' of the next one (CrossFade chains)."""
+        if self._fade_end is not None and self.model.t >= self._fade_end - 1e-9:
+            self._sea = self._fade_after
+            self.model.set_sea_state_with_ramp(self._sea)
+            self._fade_end = self._fade_after = None
+
+    # ------------------------------------------------------------------ time
+    def advance_to(self, t_end: float) -> ModelOutputs:
+        t_end = _finite("time", t_end)
+        if self._fade_end is not None and t_end > self._fade_end > self.model.t:
+            self.model.advance_to(self._fade_end)
+            self._collapse_fade()
+        out = self.model.advance_to(t_end)
+        self._collapse_fade()
+        return out
+
+    def reset(self):
+        """Back to the initial state and calm water (the constructor's heading, drift and position, t = 0)."""
+        self.model.reset()
+        self.model.set_sea_state_with_ramp(None)
+        self._sea = None
+        self._fade_end = self._fade_after = None
+        self.spec = None
+
+    # ------------------------------------------------------------------ outputs
+    def outputs(self) -> ModelOutputs:
+        return self.model.outputs()
+
+    def enu(self) -> EnuPose:
+        o = self.model.outputs()
+        return ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
+
+
+class _Calm(W.SeaState):
+    """No waves (the target of a fade-out): an empty component group with zero gain."""
+
+    def __init__(self, g, omega):
+        self._components = W.WaveComponents([0.0], [omega], [0.0], [0.0], g=g)
+
+    @classmethod
+    def like(cls, sea):
+        c = sea.components  # a frequency of the fading sea: inside the table's range
+        return cls(c.g, float(c.omega[0]))
+
+    def _groups(self):
+        return [(self._components, lambda t: np.zeros_like(np.asarray(t, dtype=float)))]
