@@ -33,8 +33,8 @@ import numpy as np
 
 from .motions import RigidBody, mass_matrix
 from .section_solver import SectionSolver
-from .strip import (_FORCE_MAP, SectionDatabase, parallel_map, section_displacement_map, section_velocity_matrix,
-                    transverse_wave_number)
+from .strip import (_FORCE_MAP, SectionDatabase, check_encounter_range, following_sea_map, parallel_map,
+                    section_displacement_map, section_velocity_matrix, transverse_wave_number)
 
 __all__ = ["DriftStripModel", "DriftMotions", "lagrange_stencil", "drift_credibility"]
 
@@ -156,9 +156,13 @@ class DriftStripModel:
         return H
 
     def radiation(self, omega_e0, nu0):
-        """Zero-drift impedance pieces and the O(tau) impedance H_tau: returns (A1, B1, H_tau), (n, 5, 5)."""
-        w = np.atleast_1d(np.asarray(omega_e0, float))
-        nu0 = np.broadcast_to(np.asarray(nu0, float), w.shape)
+        """Zero-drift impedance pieces and the O(tau) impedance H_tau: returns (A1, B1, H_tau), (n, 5, 5).
+        A negative omega_e0 (following waves overtaken by the ship) is the conjugate problem at -omega_e0 with
+        -nu0 (strip.following_sea_map): A1, B1 unchanged, H_tau -> -conj(H_tau)."""
+        w_signed = np.atleast_1d(np.asarray(omega_e0, float))
+        negative = w_signed < 0
+        nu0 = np.where(negative, -1.0, 1.0) * np.broadcast_to(np.asarray(nu0, float), w_signed.shape)
+        w = np.abs(w_signed)
         g = self.db.g
         c1 = self.db.coefficient(w).transpose(1, 0, 2, 3)
         dc = self.db.drift_coefficient(w).transpose(1, 0, 2, 3, 4)  # (n, n_sections, 3 parts, 3, 3)
@@ -174,6 +178,7 @@ class DriftStripModel:
                  + self._integrate(w, c1, np.zeros_like(c1), T0, lever_force=lambda L: 1j * L)
                  + self._integrate(w, c1p, c1p, T0) + self._integrate(w, c1, c1, self._dT0(w)))
         H_tau = (g / w)[:, None, None] * (dZ_dV + nu0[:, None, None] * dZ_dw)
+        H_tau[negative] = -np.conj(H_tau[negative])
         return A1, B1, H_tau
 
     # ------------------------------------------------------------------ exciting forces
@@ -213,13 +218,16 @@ class DriftStripModel:
         omega, chi = np.broadcast_arrays(np.atleast_1d(np.asarray(omega, float)), np.atleast_1d(np.asarray(chi, float)))
         omega, chi = omega.ravel(), chi.ravel()
         g = self.db.g
+        omega, chi, negative = following_sea_map(omega, chi, self.U, g)  # omega_e0 < 0: the conjugate problem
         nu = omega**2 / g
         w_e0 = omega + nu * self.U * np.cos(chi)
-        if np.any(w_e0 <= 0):
-            raise ValueError("encounter frequency <= 0: the frequency-domain strip theory needs omega_e0 > 0")
-        self.db.check_range(w_e0)
+        check_encounter_range(self.db, w_e0, self.U)
         nu0 = transverse_wave_number(nu, chi)
         fk_grid, fd1, d1, fdt, dt = self._scattering(w_e0, nu, nu0)
+        # the 2D solver's incident wave has amplitude i g/|omega| (omega = sqrt(g nu)); the mapped problem's wave
+        # frequency is -omega, so its incident potential i g/omega changes sign
+        sgn = np.sign(omega)[:, None, None]
+        fk_grid, fd1, d1, fdt, dt = (sgn * a for a in (fk_grid, fd1, d1, fdt, dt))
         # FK from the solver is i w_k rho int phi_I n with phi_I amplitude i g/omega: the interpolation in w_k of
         # w_k-proportional values gives i w_e0 ...; the physical Froude-Krylov pressure uses the wave frequency omega
         fk = fk_grid * (omega / w_e0)[:, None, None]
@@ -231,7 +239,9 @@ class DriftStripModel:
             L = l0 + l1 * self.x[None, :]
             F1[:, J] = np.sum(self.w[None] * (L * (fk[:, :, i] + fd1[:, :, i]) + self.U * l1 * d1[:, :, i]), axis=1)
             Ft[:, J] = np.sum(self.w[None] * (L * fdt[:, :, i] + self.U * l1 * dt[:, :, i]), axis=1)
-        return F1, Ft, w_e0
+        F1[negative] = np.conj(F1[negative])
+        Ft[negative] = -np.conj(Ft[negative])
+        return F1, Ft, np.where(negative, -w_e0, w_e0)
 
     # ------------------------------------------------------------------ motions
     def motions(self, omega, chi) -> DriftMotions:
@@ -241,7 +251,7 @@ class DriftStripModel:
         nu0 = transverse_wave_number(omega_b**2 / self.db.g, chi_b)
         A1, B1, H_tau = self.radiation(w, nu0)
         if self.B_visc is not None:
-            Bv = self.B_visc(w)
+            Bv = self.B_visc(np.abs(w))
             B1 = B1 + Bv
         ww = w[:, None, None]
         Z1 = -(ww**2) * (self.M[None] + A1) + 1j * ww * B1 + self.C[None]

@@ -88,7 +88,7 @@ def solve_motions(model: StripModel, body: RigidBody, C: np.ndarray, omega, chi,
     F, _, omega_e = model.excitation(omega, chi)
     A, B = model.radiation(omega_e)
     if B_visc is not None:
-        Bv = B_visc(omega_e) if callable(B_visc) else np.broadcast_to(np.asarray(B_visc, float), B.shape)
+        Bv = B_visc(np.abs(omega_e)) if callable(B_visc) else np.broadcast_to(np.asarray(B_visc, float), B.shape)
         B = B + Bv
     M = mass_matrix(body)
     w = omega_e[:, None, None]

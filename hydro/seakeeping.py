@@ -105,8 +105,10 @@ class Seakeeping:
         return w
 
     def viscous_roll_damping(self, omega_e: np.ndarray) -> np.ndarray:
-        """Extra (viscous) damping matrices (n, 5, 5); only B44 is non-zero."""
-        n = np.atleast_1d(omega_e).size
+        """Extra (viscous) damping matrices (n, 5, 5) at encounter frequencies omega_e (their magnitude); only B44
+        is non-zero."""
+        omega_e = np.abs(np.atleast_1d(np.asarray(omega_e, float)))
+        n = omega_e.size
         Bv = np.zeros((n, 5, 5))
         if self.roll_damping == "none":
             return Bv

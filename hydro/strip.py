@@ -24,6 +24,7 @@ with the 2D diffraction force F2D_D = i w rho int phi_D n = -i w rho int phi_j d
 
 from __future__ import annotations
 
+import math
 import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -61,6 +62,22 @@ def section_velocity_matrix(x, omega_e, U) -> np.ndarray:
     E[0, 4] = -1.0
     E[1, 3] = 1.0
     return 1j * w[:, None, None, None] * D[None] + U * E[None, None]
+
+
+def following_sea_map(omega, chi, U, g):
+    """Map waves met at a negative encounter frequency onto the positive-frequency problem.
+
+    With zeta = e^{i(omega_e t + nu x cos chi - nu y sin chi)} and omega_e = omega + nu U cos chi < 0 (following
+    waves slower than the ship), the complex conjugate of every field is a problem with the same wave number,
+    encounter frequency -omega_e > 0, wave frequency -omega and direction chi + pi (docs/theory/strip_theory.md,
+    "Following seas"). Returns (omega_m, chi_m, negative): the mapped frequencies and directions (equal to the input
+    where omega_e >= 0) and the mask of the mapped waves. First-order results of the mapped problem are
+    complex-conjugated; O(tau) results change sign as well (tau = V0 omega_e/g changes sign with omega_e)."""
+    omega = np.asarray(omega, float)
+    chi = np.asarray(chi, float)
+    omega_e = omega + omega**2 / g * U * np.cos(chi)
+    neg = omega_e < 0
+    return np.where(neg, -omega, omega), np.where(neg, chi + math.pi, chi), neg
 
 
 def transverse_wave_number(nu, chi):
@@ -243,6 +260,18 @@ class SectionDatabase:
         return self._phi_splines[k](np.atleast_1d(omega_e))
 
 
+def check_encounter_range(db, omega_e, U):
+    """|omega_e| must lie in the section database's range; near omega_e = 0 (following waves of frequency close to
+    g/U) the error says so."""
+    w = np.abs(np.atleast_1d(omega_e))
+    low = w < db.omegas[0] * (1 - 1e-9)
+    if np.any(low) and U != 0:
+        raise ValueError(f"encounter frequency |omega_e| = {w[low].min():.4g} rad/s below the section database's "
+                         f"{db.omegas[0]:.4g} rad/s: following waves of frequency near g/U = {db.g / abs(U):.4g} rad/s "
+                         "are met almost at rest (omega_e -> 0); leave those frequencies out")
+    db.check_range(w)
+
+
 class StripModel:
     """3D hydrodynamic coefficients and wave exciting forces by strip theory at ship speed U (zero drift)."""
 
@@ -268,8 +297,9 @@ class StripModel:
         return alpha, [i for i, _, _ in _FORCE_MAP]
 
     def radiation(self, omega_e):
-        """Added mass A and damping B, each (n_omega, 5, 5), modes (sway, heave, roll, pitch, yaw)."""
-        w = np.atleast_1d(np.asarray(omega_e, float))
+        """Added mass A and damping B, each (n_omega, 5, 5), modes (sway, heave, roll, pitch, yaw). A negative
+        encounter frequency gives A(|omega_e|), B(|omega_e|) (Z(-w) = conj Z(w) for a real system)."""
+        w = np.abs(np.atleast_1d(np.asarray(omega_e, float)))
         c = self.db.coefficient(w).transpose(1, 0, 2, 3)  # (n_omega, n_sections, 3, 3)
         cT = np.einsum("wsik,wskj->wsij", c, self._T(w))  # (n_omega, n_sections, 3, 5)
         alpha, imap = self._lever(w, True)
@@ -286,12 +316,10 @@ class StripModel:
         omega = omega.ravel()
         chi = chi.ravel()
         g, rho, U = self.db.g, self.db.rho, self.U
+        omega, chi, negative = following_sea_map(omega, chi, U, g)  # omega_e < 0: the conjugate problem
         nu = omega**2 / g
         omega_e = omega + nu * U * np.cos(chi)
-        if np.any(omega_e <= 0):
-            raise ValueError("encounter frequency <= 0 (following waves shorter than the ship's speed allows); "
-                             "the frequency-domain strip theory is evaluated for omega_e > 0 only")
-        self.db.check_range(omega_e)
+        check_encounter_range(self.db, omega_e, U)
         nu0 = transverse_wave_number(nu, chi)
         n = omega.size
         fk2d = np.zeros((n, self.x.size, 3), complex)
@@ -316,4 +344,7 @@ class StripModel:
             L = l0 + l1 * self.x[None, :]
             F_fk[:, J] = np.sum(self.w[None, :] * L * fk2d[:, :, i], axis=1)
             F_d[:, J] = np.sum(self.w[None, :] * (L + self.U * l1 / (1j * omega_e[:, None])) * dif2d[:, :, i], axis=1)
-        return F_fk + F_d, F_fk, omega_e
+        F = F_fk + F_d
+        F[negative] = np.conj(F[negative])
+        F_fk[negative] = np.conj(F_fk[negative])
+        return F, F_fk, np.where(negative, -omega_e, omega_e)

@@ -151,6 +151,7 @@ class ShipMotionModel:
         self.B_visc = np.median(bv.reshape(-1, 5, 5), axis=0)
         self._components = None
         self._sea = None
+        self._force_cache = self._gain_cache = None
         self._initial = dict(heading_deg=heading_deg, beta0_deg=beta0_deg, north=north, east=east)
         self.reset()
 
@@ -256,9 +257,14 @@ class ShipMotionModel:
     # ------------------------------------------------------------------ inputs
     def set_sea_state(self, components):
         """Wave components (hydro.waves.WaveComponents, earth frame, 'comes from' compass directions) or None."""
+        self._force_cache = None
+        self._gain_cache = None
         if components is not None and len(components) > 0:
             self._exc = _Excitation(self.tables, self.fn_index, np.asarray(components.omega, float))
             self._components = components
+            k = components.wavenumber
+            self._k_cos = k * np.cos(components.direction)
+            self._k_sin = k * np.sin(components.direction)
             self._phase = components.phase.copy()
             # advance the phases to the current position/time
             self._phase = self._phase + components.omega * self.t + components.wavenumber * (
@@ -297,7 +303,14 @@ class ShipMotionModel:
         return np.real((self._amplitudes(self.t) * np.exp(1j * self._phase)) @ self._component_forces())
 
     def _component_forces(self) -> np.ndarray:
-        """F1 + tau F_tau of every component at the present heading and drift, (n_components, 5) complex."""
+        """F1 + tau F_tau of every component at the present heading and drift, (n_components, 5) complex;
+        recomputed only when the heading, the drift or the sea state change."""
+        key = (self.heading, self.beta0)
+        if self._force_cache is None or self._force_cache[0] != key:
+            self._force_cache = (key, self._compute_component_forces())
+        return self._force_cache[1]
+
+    def _compute_component_forces(self) -> np.ndarray:
         c = self._components
         chi = self.heading - c.direction
         F1, Ft = self._exc.at(chi)
@@ -308,7 +321,13 @@ class ShipMotionModel:
     def _amplitudes(self, t):
         """Component amplitudes times the sea state's ramp gains at time(s) t."""
         c = self._components
-        return c.amplitude if self._sea is None else c.amplitude * self._sea.component_gain(t)
+        if self._sea is None:
+            return c.amplitude
+        if np.ndim(t) == 0 and t >= self._sea.steady_after:  # ramps over: constant gains, computed once
+            if self._gain_cache is None:
+                self._gain_cache = c.amplitude * self._sea.component_gain(float(t))
+            return self._gain_cache
+        return c.amplitude * self._sea.component_gain(t)
 
     def step(self, n: int = 1):
         """Advance n steps of dt."""
@@ -344,9 +363,7 @@ class ShipMotionModel:
     def _advance(self, h, Phi, G0, G1):
         vn, ve = self._course_velocity()
         if self._components is not None:
-            c = self._components
-            self._phase = self._phase + h * (c.omega + c.wavenumber * (vn * np.cos(c.direction)
-                                                                       + ve * np.sin(c.direction)))
+            self._phase = self._phase + h * (self._components.omega + vn * self._k_cos + ve * self._k_sin)
         self.north += vn * h
         self.east += ve * h
         self.t += h

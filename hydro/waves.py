@@ -506,6 +506,11 @@ class SeaState:
     def relative_direction(self, heading_deg, degrees=True, frame="ccw"):
         return self.components.relative_direction(heading_deg, degrees=degrees, frame=frame)
 
+    @property
+    def steady_after(self) -> float:
+        """A time after which every component gain is constant (ramps and fades finished)."""
+        return -math.inf
+
 
 class _Ramped(SeaState):
     def _init_ramp(self, t_ramp, t_start):
@@ -522,6 +527,10 @@ class _Ramped(SeaState):
 
     def _groups(self):
         return [(self._components, self._ramp)]
+
+    @property
+    def steady_after(self) -> float:
+        return self.t_start + self.t_ramp if self.t_ramp > 0 else -math.inf
 
 
 class RegularWave(_Ramped):
@@ -740,6 +749,10 @@ class CrossFade(SeaState):
         if self.mode == "linear":
             return 1.0 - r, r
         return np.cos(0.5 * np.pi * r), np.sin(0.5 * np.pi * r)
+
+    @property
+    def steady_after(self) -> float:
+        return max(self.before.steady_after, self.after.steady_after, self.t_start + self.duration)
 
     def _groups(self):
         out = []
