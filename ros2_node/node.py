@@ -1,0 +1,503 @@
+"""ROS 2 node publishing the motions of a drifting ship in waves (hydro.simulation.ShipSimulation; no physics here).
+
+    ship-motion-node --ros-args -p tables:=out/s175_fn015.npz -p rate_hz:=50.0 -p waves.kind:=jonswap
+
+Topics, frames, parameters and the MCAP log: ros2_node/README.md. In short: every tick k of the publishing grid
+(model time t_k = k / rate_hz, stamp = start stamp + t_k) the model is advanced to t_k and the pose, twist and
+wave elevation AT t_k are published; inputs received since the previous tick (cmd_velocity, parameters) are applied
+after that tick's publication, i.e. from model time t_k on, and announced on ~/events with their k.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import signal
+import sys
+import time
+
+import rclpy
+import rclpy.exceptions
+import rclpy.signals
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import String
+
+from hydro.frames import ned_to_enu
+from hydro.simulation import InputError, IrregularSeaSpec, RegularWaveSpec, ShipSimulation
+
+from .mcap_log import McapLog
+from .msgdefs import type_name
+
+__all__ = ["ShipMotionNode", "NodeConfigError", "main", "run_demo", "spec_to_json", "spec_from_json",
+           "WAVE_KINDS"]
+
+NODE_NAME = "ship_motion"
+WAVE_KINDS = ("none", "regular", "jonswap", "pm")
+EVENTS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class NodeConfigError(RuntimeError):
+    """A missing or invalid start-up parameter (the node cannot run)."""
+
+
+def spec_to_json(spec) -> dict | None:
+    """A wave spec as a JSON-able dict with its kind ('regular', 'jonswap', 'pm'); None for calm water."""
+    if spec is None:
+        return None
+    kind = "regular" if isinstance(spec, RegularWaveSpec) else spec.spectrum
+    return {"kind": kind, **dataclasses.asdict(spec)}
+
+
+def spec_from_json(d: dict | None):
+    """Inverse of spec_to_json."""
+    if d is None:
+        return None
+    d = dict(d)
+    kind = d.pop("kind")
+    return RegularWaveSpec(**d) if kind == "regular" else IrregularSeaSpec(**d)
+
+
+def _float(desc, lo=None, hi=None, read_only=False):
+    d = ParameterDescriptor(description=desc, type=ParameterType.PARAMETER_DOUBLE, read_only=read_only)
+    if lo is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    return d
+
+
+def _int(desc, lo, hi):
+    return ParameterDescriptor(description=desc, type=ParameterType.PARAMETER_INTEGER,
+                               integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)])
+
+
+def _str(desc, read_only=False, additional=""):
+    return ParameterDescriptor(description=desc, type=ParameterType.PARAMETER_STRING, read_only=read_only,
+                               additional_constraints=additional)
+
+
+def _bool(desc, read_only=False):
+    return ParameterDescriptor(description=desc, type=ParameterType.PARAMETER_BOOL, read_only=read_only)
+
+
+def _stamp(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+class ShipMotionNode(Node):
+    """Publishes ~/odom (nav_msgs/Odometry), ~/pose (geometry_msgs/PoseStamped), ~/wave_elevation
+    (geometry_msgs/PointStamped) and ~/events (std_msgs/String, JSON); subscribes ~/cmd_velocity
+    (geometry_msgs/TwistStamped); logs all of it to an MCAP file."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        # ---------------------------------------------------------------- parameters (fixed at start)
+        self.declare_parameter("tables", "", _str("table file (.npz, hydro tables) of the ship: required",
+                                                  read_only=True))
+        self.declare_parameter("rate_hz", 50.0, _float("publishing rate [Hz]", 0.1, 1000.0, read_only=True))
+        self.declare_parameter("dt", 0.05, _float("model time step [s]", 1e-3, 1.0, read_only=True))
+        self.declare_parameter("frame_id", "odom", _str("world-fixed ENU frame (REP 105)", read_only=True))
+        self.declare_parameter("child_frame_id", "base_link", _str("ship body frame, FLU", read_only=True))
+        self.declare_parameter("mcap_path", "", _str("MCAP log file ('' = runs/ship_motion_<time>.mcap)",
+                                                     read_only=True))
+        self.declare_parameter("faster_than_real_time", False,
+                               _bool("step as fast as possible (or at realtime_factor) and publish /clock",
+                                     read_only=True))
+        self.declare_parameter("duration", 0.0, _float("model time to run [s], 0 = until stopped", 0.0, 1e7,
+                                                       read_only=True))
+        # ---------------------------------------------------------------- parameters (changeable at run time)
+        self.declare_parameter("realtime_factor", 0.0,
+                               _float("faster_than_real_time: target model/wall time ratio, 0 = maximum",
+                                      0.0, 1e6))
+        self.declare_parameter("heading_deg", 0.0, _float("heading of the mean course [deg, clockwise from "
+                                                          "north]; setting it overrides the integrated yaw rate",
+                                                          -360.0, 720.0))
+        self.declare_parameter("drift_deg", 0.0, _float("drift angle beta0 [deg], positive = drifting to port",
+                                                        -90.0, 90.0))
+        self.declare_parameter("speed_tolerance", 0.2, _float("cmd_velocity: accepted relative deviation of the "
+                                                              "speed from the table's", 0.0, 10.0))
+        self.declare_parameter("waves.kind", "none", _str("sea state", additional="none|regular|jonswap|pm"))
+        self.declare_parameter("waves.amplitude", 1.0, _float("regular wave amplitude [m]", 0.0, 50.0))
+        self.declare_parameter("waves.period", 10.0, _float("regular wave period [s]", 0.1, 100.0))
+        self.declare_parameter("waves.hs", 3.0, _float("significant wave height [m]", 0.0, 50.0))
+        self.declare_parameter("waves.tp", 10.0, _float("peak period [s]", 0.1, 100.0))
+        self.declare_parameter("waves.direction_deg", 0.0, _float("compass direction the waves come from [deg]",
+                                                                  -360.0, 720.0))
+        self.declare_parameter("waves.gamma", 3.3, _float("JONSWAP peak enhancement", 1.0, 10.0))
+        self.declare_parameter("waves.spreading_s", 0.0, _float("cos-2s spreading exponent, 0 = long-crested",
+                                                                0.0, 100.0))
+        self.declare_parameter("waves.n_frequencies", 200, _int("number of wave frequencies", 1, 5000))
+        self.declare_parameter("waves.seed", 1, _int("random phases seed", 0, 2**31 - 1))
+        self.declare_parameter("waves.ramp_s", 30.0, _float("switch-on / cross-fade time of a sea state change "
+                                                            "[s]", 0.0, 3600.0))
+        self._declared = [n for n in self.list_parameters([], 0).names if n != "use_sim_time"]
+        p = self._params()
+        self.rate_hz = p["rate_hz"]
+        self.frame_id, self.child_frame_id = p["frame_id"], p["child_frame_id"]
+        self.ftrt = p["faster_than_real_time"]
+        self.duration = p["duration"]
+        self.k_end = math.ceil(self.duration * self.rate_hz - 1e-9) if self.duration > 0 else None
+
+        # ---------------------------------------------------------------- the model
+        if not p["tables"]:
+            raise NodeConfigError("parameter 'tables' (path of a hydro table file, .npz) is required: "
+                                  "--ros-args -p tables:=FILE.npz")
+        try:
+            self.sim = ShipSimulation.from_file(p["tables"], dt=p["dt"], heading_deg=p["heading_deg"],
+                                                beta0_deg=p["drift_deg"])
+            self.waves, self.ramp_s = self._wave_spec(p), p["waves.ramp_s"]
+            self.sim.set_waves(self.waves, ramp_s=self.ramp_s)
+        except (InputError, OSError) as exc:   # TableError is an InputError/ValueError or OSError
+            raise NodeConfigError(str(exc)) from None
+        except ValueError as exc:
+            raise NodeConfigError(str(exc)) from None
+        self.speed = float(self.sim.tables.speed[self.sim.fn_index])
+        self.heading_deg, self.drift_deg, self.yaw_rate = p["heading_deg"], p["drift_deg"], 0.0
+        self._pending: dict = {}
+        self._k = -1                # last tick done
+        self.start_ns = None        # stamp of model time 0
+        self.finished = False
+        self.late_ticks = 0         # real-time ticks that came so late that grid points were not published
+
+        # ---------------------------------------------------------------- MCAP log
+        path = p["mcap_path"] or os.path.join("runs", time.strftime("ship_motion_%Y%m%d_%H%M%S.mcap"))
+        try:
+            self.log = McapLog(path, metadata={"node": self.get_fully_qualified_name(),
+                                               "parameters": json.dumps(p), "speed": self.speed})
+        except OSError as exc:
+            raise NodeConfigError(f"cannot write the MCAP log {path!r}: {exc.strerror}") from None
+        self.mcap_path = path
+
+        # ---------------------------------------------------------------- publishers, subscription
+        self.odom_pub = self.create_publisher(Odometry, "~/odom", 10)
+        self.pose_pub = self.create_publisher(PoseStamped, "~/pose", 10)
+        self.wave_pub = self.create_publisher(PointStamped, "~/wave_elevation", 10)
+        self.events_pub = self.create_publisher(String, "~/events", EVENTS_QOS)
+        self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10) if self.ftrt else None
+        self.cmd_sub = self.create_subscription(TwistStamped, "~/cmd_velocity", self.on_cmd_velocity, 10, raw=True)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self._channels = {pub: self.log.channel(pub.topic_name, type_name(pub.msg_type))
+                          for pub in (self.odom_pub, self.pose_pub, self.wave_pub, self.events_pub)
+                          + ((self.clock_pub,) if self.clock_pub else ())}
+        self._cmd_channel = self.log.channel(self.cmd_sub.topic_name, type_name(TwistStamped))
+        self._odom, self._pose, self._wave = Odometry(), PoseStamped(), PointStamped()
+        self._odom.header.frame_id = self._pose.header.frame_id = self._wave.header.frame_id = self.frame_id
+        self._odom.child_frame_id = self.child_frame_id
+
+        # ---------------------------------------------------------------- timers
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        if self.ftrt:
+            self.timer = self.create_timer(0.001, self.on_ftrt_batch, clock=wall)
+        else:
+            self.timer = self.create_timer(1.0 / self.rate_hz, self.on_timer)  # the node's clock: sim time too
+        self.flush_timer = self.create_timer(0.5, self.log.flush_if_due, clock=wall)
+        self.get_logger().info(f"{p['tables']}: U = {self.speed:.3f} m/s, {self.rate_hz:g} Hz"
+                               f"{' faster than real time' if self.ftrt else ''}, log {path}")
+
+    # ------------------------------------------------------------------ parameters
+    def _params(self, overrides=()) -> dict:
+        p = {name: self.get_parameter(name).value for name in self._declared}
+        p.update({par.name: par.value for par in overrides})
+        return p
+
+    @staticmethod
+    def _wave_spec(p: dict):
+        kind = p["waves.kind"]
+        if kind not in WAVE_KINDS:
+            raise InputError(f"waves.kind must be one of {', '.join(WAVE_KINDS)}, got {kind!r}")
+        if kind == "none":
+            return None
+        if kind == "regular":
+            return RegularWaveSpec(p["waves.amplitude"], p["waves.period"], p["waves.direction_deg"])
+        return IrregularSeaSpec(p["waves.hs"], p["waves.tp"], p["waves.direction_deg"], spectrum=kind,
+                                gamma=p["waves.gamma"], spreading_s=p["waves.spreading_s"],
+                                n_frequencies=p["waves.n_frequencies"], seed=p["waves.seed"])
+
+    def on_set_parameters(self, params) -> SetParametersResult:
+        """Validate a change (through the model's checks) and queue it for the next tick; reject invalid ones."""
+        names = {par.name for par in params}
+        new = self._params(params)
+        pending = {}
+        try:
+            if any(n.startswith("waves.") for n in names):
+                spec = self._wave_spec(new)
+                self.sim.check_waves(spec)
+                pending["waves"] = (spec, float(new["waves.ramp_s"]))
+            if "drift_deg" in names:
+                self._check_drift(new["drift_deg"])
+                pending["drift"] = float(new["drift_deg"])
+            if "heading_deg" in names:
+                if not math.isfinite(new["heading_deg"]):
+                    raise InputError(f"heading_deg = {new['heading_deg']} must be finite")
+                pending["heading"] = float(new["heading_deg"])
+        except InputError as exc:
+            reason = f"rejected {', '.join(sorted(names))}: {exc}"
+            self.get_logger().warning(reason)
+            self._event({"event": "parameters", "accepted": False, "changes": {par.name: par.value for par in params},
+                         "reason": str(exc)})
+            return SetParametersResult(successful=False, reason=str(exc))
+        self._pending.update(pending)
+        self._event({"event": "parameters", "accepted": True, "changes": {par.name: par.value for par in params}})
+        return SetParametersResult(successful=True)
+
+    def _check_drift(self, beta):
+        lim = self.sim.max_drift_deg
+        if not math.isfinite(beta) or abs(beta) > lim:
+            raise InputError(f"drift angle {beta} deg must be finite and within +-{lim:g} deg (the table's range)")
+
+    # ------------------------------------------------------------------ input
+    def on_cmd_velocity(self, data: bytes):
+        """The manoeuvring model's low-frequency body velocity (FLU): beta0 = atan2(v, u), yaw rate angular.z."""
+        self.log.write(self._cmd_channel, data, self._now_ns())
+        msg = deserialize_message(data, TwistStamped)
+        lin, ang = msg.twist.linear, msg.twist.angular
+        u, v, r = lin.x, lin.y, ang.z
+        try:
+            if msg.header.frame_id != self.child_frame_id:
+                raise InputError(f"frame_id {msg.header.frame_id!r} is not the body frame {self.child_frame_id!r}")
+            if not all(math.isfinite(c) for c in (lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)):
+                raise InputError(f"non-finite velocity {(u, v, lin.z, ang.x, ang.y, r)}")
+            speed, tol = math.hypot(u, v), self.get_parameter("speed_tolerance").value
+            if u <= 0 or abs(speed - self.speed) > tol * self.speed:
+                raise InputError(f"speed {speed:.3f} m/s (u = {u:.3f}) is not within {100 * tol:g} % of the "
+                                 f"table's {self.speed:.3f} m/s")
+            beta = math.degrees(math.atan2(v, u))
+            self._check_drift(beta)
+        except InputError as exc:
+            self.get_logger().warning(f"cmd_velocity ignored (last good input kept): {exc}",
+                                      throttle_duration_sec=1.0)
+            self._event({"event": "rejected_input", "source": "cmd_velocity", "reason": str(exc)})
+            return
+        self._pending.update(drift=beta, yaw_rate=float(r))
+
+    # ------------------------------------------------------------------ time
+    def _stamp_ns(self, k: int) -> int:
+        return self.start_ns + round(k * 1e9 / self.rate_hz)
+
+    def _now_ns(self) -> int:
+        if self.ftrt:  # the node's own simulated time
+            return self._stamp_ns(max(self._k, 0)) if self.start_ns is not None else time.time_ns()
+        return self.get_clock().now().nanoseconds
+
+    def _start(self, start_ns: int):
+        self.start_ns = start_ns
+        self._event({"event": "start", "k": 0, "t": 0.0, "stamp_ns": start_ns, "rate_hz": self.rate_hz,
+                     "dt": self.sim.dt, "heading_deg": self.heading_deg, "drift_deg": self.drift_deg,
+                     "waves": spec_to_json(self.waves), "ramp_s": self.ramp_s, "speed": self.speed,
+                     "max_drift_deg": self.sim.max_drift_deg, "faster_than_real_time": self.ftrt,
+                     "frame_id": self.frame_id, "child_frame_id": self.child_frame_id})
+
+    def on_timer(self):
+        """Real time (the node's clock, sim time with use_sim_time): the grid tick nearest to now."""
+        now = self.get_clock().now().nanoseconds
+        if self.start_ns is None:
+            if now == 0:      # use_sim_time and no /clock yet
+                return
+            self._start(now)
+        k = round((now - self.start_ns) * self.rate_hz * 1e-9)
+        if self.k_end is not None:
+            k = min(k, self.k_end)
+        if k <= self._k:
+            return
+        self.late_ticks += k - self._k - 1 if self._k >= 0 else 0
+        self.tick(k)
+
+    def on_ftrt_batch(self):
+        """Faster than real time: ticks for up to 20 ms of wall time (other callbacks run in between), paced to
+        realtime_factor if it is > 0."""
+        if self.start_ns is None:
+            self._start(time.time_ns())
+            self._wall0 = time.monotonic()
+        rtf = self.get_parameter("realtime_factor").value
+        wall_end = time.monotonic() + 0.02
+        while not self.finished:
+            k = self._k + 1
+            if rtf > 0 and time.monotonic() < self._wall0 + k / (self.rate_hz * rtf):
+                break
+            self.tick(k)
+            if time.monotonic() >= wall_end:
+                break
+
+    def tick(self, k: int):
+        """Advance through every grid point up to k, publish the state at k, then apply the pending inputs."""
+        for j in range(self._k + 1, k + 1):
+            out = self.sim.advance_to(j / self.rate_hz)
+            if j == k:
+                self._publish(out, self._stamp_ns(k))
+                self._k = k
+                self._apply_pending(k)
+            if self.yaw_rate != 0.0:  # ENU yaw rate (z up): the compass heading turns the other way
+                self.heading_deg = (self.heading_deg - math.degrees(self.yaw_rate) / self.rate_hz) % 360.0
+                self.sim.set_heading(self.heading_deg)
+        self._k = k
+        if self.k_end is not None and k >= self.k_end:
+            self.stop("duration")
+
+    def _apply_pending(self, k: int):
+        if not self._pending:
+            return
+        pend, self._pending = self._pending, {}
+        ev = {"event": "apply", "k": k, "t": k / self.rate_hz, "stamp_ns": self._stamp_ns(k)}
+        try:
+            if "waves" in pend:
+                self.waves, self.ramp_s = pend["waves"]
+                self.sim.set_waves(self.waves, ramp_s=self.ramp_s)
+                ev.update(waves=spec_to_json(self.waves), ramp_s=self.ramp_s)
+            if "drift" in pend:
+                self.drift_deg = pend["drift"]
+                self.sim.set_drift(self.drift_deg)
+                ev["drift_deg"] = self.drift_deg
+            if "yaw_rate" in pend:
+                self.yaw_rate = ev["yaw_rate"] = pend["yaw_rate"]
+            if "heading" in pend:
+                self.heading_deg = pend["heading"]
+                self.sim.set_heading(self.heading_deg)
+                ev["heading_deg"] = self.heading_deg
+        except InputError as exc:  # validated before: should not happen
+            self.get_logger().warning(f"input not applied: {exc}")
+            ev["error"] = str(exc)
+        self._event(ev)
+
+    # ------------------------------------------------------------------ output
+    def _send(self, pub, msg, stamp_ns: int):
+        data = serialize_message(msg)
+        pub.publish(data)
+        self.log.write(self._channels[pub], data, stamp_ns)
+
+    def _publish(self, o, stamp_ns: int):
+        e = ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
+        st = _stamp(stamp_ns)
+        if self.clock_pub is not None:
+            self._send(self.clock_pub, ClockMsg(clock=st), stamp_ns)
+        od, ps, wv = self._odom, self._pose, self._wave
+        od.header.stamp = ps.header.stamp = wv.header.stamp = st
+        pos, ori = od.pose.pose.position, od.pose.pose.orientation
+        pos.x, pos.y, pos.z = e.position
+        ori.x, ori.y, ori.z, ori.w = e.orientation
+        lin, ang = od.twist.twist.linear, od.twist.twist.angular
+        lin.x, lin.y, lin.z = e.linear_velocity
+        ang.x, ang.y, ang.z = e.angular_velocity
+        ps.pose = od.pose.pose
+        wv.point.x, wv.point.y, wv.point.z = e.position[0], e.position[1], float(o.wave_elevation)
+        self._send(self.odom_pub, od, stamp_ns)
+        self._send(self.pose_pub, ps, stamp_ns)
+        self._send(self.wave_pub, wv, stamp_ns)
+
+    def _event(self, d: dict):
+        d.setdefault("k", self._k)
+        self._send(self.events_pub, String(data=json.dumps(d)), self._now_ns())
+
+    # ------------------------------------------------------------------ stop
+    def stop(self, reason: str = "stopped"):
+        """Stop the timers, announce the stop and close the MCAP log (idempotent)."""
+        if self.finished:
+            return
+        self.finished = True
+        self.timer.cancel()
+        self.flush_timer.cancel()
+        self._event({"event": "stop", "reason": reason, "k": self._k, "t": max(self._k, 0) / self.rate_hz,
+                     "late_ticks": self.late_ticks, "counts": dict(self.log.counts)})
+        self.log.close()
+        self.get_logger().info(f"stopped ({reason}) at t = {max(self._k, 0) / self.rate_hz:.2f} s; "
+                               f"log {self.mcap_path}: {sum(self.log.counts.values())} messages")
+
+
+# ---------------------------------------------------------------------------------------------------- entry points
+def _spin_until_done(node: ShipMotionNode, executor, should_stop=lambda: False):
+    while not node.finished and not should_stop():
+        executor.spin_once(timeout_sec=0.1)
+
+
+def main(argv=None) -> int:
+    """ship-motion-node [--ros-args -p tables:=FILE.npz ...]: runs until the duration is reached or SIGINT/SIGTERM
+    (exit 0; the MCAP log is closed properly); exit 2 with a message for a missing or invalid parameter."""
+    args = list(sys.argv if argv is None else [sys.argv[0], *argv])
+    stop = {"signal": None}
+
+    def _handler(signum, _frame):
+        stop["signal"] = signal.Signals(signum).name
+
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    old = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    try:
+        try:
+            node = ShipMotionNode()
+        except NodeConfigError as exc:
+            print(f"ship-motion-node: error: {exc}", file=sys.stderr)
+            return 2
+        except rclpy.exceptions.InvalidParameterTypeException as exc:
+            print(f"ship-motion-node: error: {exc} (float parameters need a float literal, e.g. rate_hz:=50.0)",
+                  file=sys.stderr)
+            return 2
+        except rclpy.exceptions.InvalidParameterValueException as exc:
+            print(f"ship-motion-node: error: {exc}", file=sys.stderr)
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        _spin_until_done(node, executor, lambda: stop["signal"] is not None)
+        node.stop(stop["signal"] or "duration")
+        executor.shutdown(timeout_sec=0.1)
+        return 0
+    finally:
+        if node is not None:
+            node.stop("exception")
+            node.destroy_node()
+        for s, h in old.items():
+            signal.signal(s, h)
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def run_demo(tables_path: str, mcap_path: str, duration_s: float = 600.0, hs: float = 3.0, tp: float = 10.0,
+             wave_from_deg: float = 270.0, drift_deg: float = -5.0, heading_deg: float = 0.0,
+             spectrum: str = "jonswap", rate_hz: float = 20.0, seed: int = 1, domain_id: int | None = None) -> dict:
+    """Run the node in this process, faster than real time, for duration_s of model time (default: the demo's
+    S-175 drifting in an irregular JONSWAP beam sea from port, Hs 3 m, Tp 10 s, beta0 = -5 deg), writing its MCAP
+    log to mcap_path. Uses its own rclpy context (domain_id: default ROS_DOMAIN_ID). Returns statistics: steps,
+    published counts per topic, wall time, real-time factor, the log path."""
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    try:
+        overrides = [Parameter("tables", value=str(tables_path)), Parameter("mcap_path", value=str(mcap_path)),
+                     Parameter("faster_than_real_time", value=True), Parameter("duration", value=float(duration_s)),
+                     Parameter("rate_hz", value=float(rate_hz)), Parameter("heading_deg", value=float(heading_deg)),
+                     Parameter("drift_deg", value=float(drift_deg)), Parameter("waves.kind", value=spectrum),
+                     Parameter("waves.hs", value=float(hs)), Parameter("waves.tp", value=float(tp)),
+                     Parameter("waves.direction_deg", value=float(wave_from_deg)),
+                     Parameter("waves.seed", value=int(seed))]
+        t0 = time.perf_counter()
+        node = ShipMotionNode(context=ctx, parameter_overrides=overrides)
+        t1 = time.perf_counter()
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        try:
+            _spin_until_done(node, executor)
+        finally:
+            node.stop("duration")
+            executor.shutdown(timeout_sec=0.1)
+            node.destroy_node()
+        wall = time.perf_counter() - t1
+        return {"mcap_path": node.mcap_path, "duration_s": node._k / node.rate_hz, "ticks": node._k + 1,
+                "counts": dict(node.log.counts), "messages": sum(node.log.counts.values()),
+                "setup_s": t1 - t0, "wall_s": wall, "realtime_factor": (node._k / node.rate_hz) / wall}
+    finally:
+        rclpy.shutdown(context=ctx)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
