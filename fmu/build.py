@@ -118,3 +118,16 @@ def build_fmu(tables_path, out_path) -> str:
             for p in Path(out_dir).glob(".ShipMotions.*.fmu.units"):
                 p.unlink()
     return out_path
+
+
+def cli_build(args, out=None) -> int:
+    """`hydro fmu build --tables T.npz --out ShipMotions.fmu` (hydro/cli.py delegates here). Errors are ValueErrors
+    (TableError, FmuBuildError): the CLI prints them as 'hydro: error: ...' and exits with status 2."""
+    out = out if out is not None else sys.stdout
+    try:
+        import pythonfmu  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - a dependency of the project
+        raise FmuBuildError(f"pythonfmu is not installed ({exc})") from None
+    path = build_fmu(args.tables, args.out)
+    out.write(f"wrote {path} (FMI 2.0 co-simulation, model ShipMotions, table {os.path.basename(args.tables)})\n")
+    return 0

@@ -34,6 +34,10 @@ from hydro.simulation import IrregularSeaSpec, RegularWaveSpec, ShipSimulation, 
 
 TABLE_FILE = "ship_tables.npz"   # name of the table in the FMU's resources folder
 
+# a change of the drift angle re-discretises the model (~2 ms); hosts that interpolate a constant input (fmpy does)
+# jitter it by one ulp, so changes below this are ignored [deg]
+DRIFT_DEADBAND_DEG = 1e-9
+
 WAVE_MODES = {0: "calm", 1: "regular", 2: "JONSWAP", 3: "Pierson-Moskowitz"}
 
 # name -> (causality, variability, unit, default, description); the order is the value-reference order.
@@ -241,8 +245,10 @@ class ShipMotions(Fmi2Slave):
         spec = self._wave_spec(sim) if wave_changed else self._applied_spec
         if prev is None or heading_deg != prev[1]:
             sim.set_heading(heading_deg)
-        if prev is None or drift_deg != prev[0]:
+        if prev is None or abs(drift_deg - prev[0]) > DRIFT_DEADBAND_DEG:
             sim.set_drift(drift_deg)
+        else:
+            drift_deg = prev[0]
         if wave_changed and (prev is None and spec is not None or prev is not None and spec != self._applied_spec):
             sim.set_waves(spec, ramp_s=float(self.wave_ramp_time))
         self._applied = (drift_deg, heading_deg, waves)

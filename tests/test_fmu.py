@@ -1,0 +1,424 @@
+"""The ShipMotions FMU (fmu/): FMI validity, equality with the native ShipSimulation through fmpy, communication
+step sizes, independent instances, fmi2Reset, refused inputs, the builder and `hydro fmu build`.
+
+The FMU is built once per session from a small S-175 table; all FMU instances of the session load it from one
+extracted folder and share one fluid-memory fit (fmu/ship_motions.py caches it per table content)."""
+
+import math
+import zipfile
+from ctypes import byref
+from xml.etree import ElementTree as ET
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+pytest.importorskip("pythonfmu")
+
+from fmpy import extract, read_model_description, simulate_fmu  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error)
+
+from hydro.hull import load_ship  # noqa: E402
+from hydro.simulation import IrregularSeaSpec, RegularWaveSpec, ShipSimulation  # noqa: E402
+from hydro.tables import TableError, build_tables, save_tables  # noqa: E402
+
+OUTPUTS = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r", "wave_elevation"]
+REAL_INPUTS = ["drift_angle", "heading", "wave_amplitude", "wave_period", "wave_direction", "wave_hs", "wave_tp",
+               "wave_spreading", "wave_gamma"]
+RAMP = 30.0  # the FMU's default wave_ramp_time
+
+
+@pytest.fixture(scope="session")
+def table_path(tmp_path_factory):
+    ship = load_ship("s175")
+    lam = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
+    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
+    t = build_tables(ship, [0.15], omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical", progress=None)
+    p = tmp_path_factory.mktemp("fmu_tables") / "s175_small.npz"
+    save_tables(t, str(p))
+    return str(p)
+
+
+@pytest.fixture(scope="session")
+def fmu_path(table_path, tmp_path_factory):
+    from fmu.build import build_fmu
+
+    return build_fmu(table_path, str(tmp_path_factory.mktemp("fmu") / "ShipMotions.fmu"))
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(fmu_path, tmp_path_factory):
+    return extract(fmu_path, unzipdir=str(tmp_path_factory.mktemp("fmu_x")))
+
+
+@pytest.fixture(scope="session")
+def md(fmu_path):
+    return read_model_description(fmu_path)
+
+
+# ---------------------------------------------------------------------------------------------------- helpers
+class Host:
+    """One FMU instance driven through fmpy's FMU2Slave, with a logger that records (status, category, message)."""
+
+    def __init__(self, md, fmu_dir, name):
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.type = {v.name: v.type for v in md.modelVariables}
+        self.messages = []
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(self._log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        self._callbacks = cb  # keep the C callbacks alive
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=fmu_dir, modelIdentifier=md.coSimulation.modelIdentifier,
+                             instanceName=name)
+        self.fmu.instantiate(callbacks=cb, loggingOn=True)
+        self.t = 0.0
+
+    def _log(self, env, instance, status, category, message):
+        self.messages.append((status, (category or b"").decode(), (message or b"").decode()))
+
+    def set(self, **values):
+        for k, v in values.items():
+            if self.type[k] == "Integer":
+                self.fmu.setInteger([self.vr[k]], [int(v)])
+            else:
+                self.fmu.setReal([self.vr[k]], [float(v)])
+
+    def init(self, parameters=None, inputs=None):
+        self.fmu.setupExperiment(startTime=0.0)
+        self.set(**(parameters or {}))
+        self.fmu.enterInitializationMode()
+        self.set(**(inputs or {}))
+        self.fmu.exitInitializationMode()
+        self.t = 0.0
+
+    def step(self, h):
+        self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
+        self.t += h
+
+    def outputs(self):
+        return np.array(self.fmu.getReal([self.vr[n] for n in OUTPUTS]))
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def native(table_path, heading0=0.0, north0=0.0, east0=0.0, dt=0.05):
+    return ShipSimulation.from_file(table_path, dt=dt, heading_deg=math.degrees(heading0), north=north0, east=east0)
+
+
+def spec_of(mode, amp=1.0, period=10.0, direction=0.0, hs=3.0, tp=10.0, s=0.0, gamma=3.3, n=200, seed=1):
+    """The wave spec the FMU's inputs describe (written out here independently of fmu/ship_motions.py)."""
+    mode = int(mode)
+    if mode == 0:
+        return None
+    if mode == 1:
+        return RegularWaveSpec(amplitude=amp, period=period, direction_deg=math.degrees(direction))
+    return IrregularSeaSpec(hs=hs, tp=tp, direction_deg=math.degrees(direction),
+                            spectrum="jonswap" if mode == 2 else "pm", gamma=gamma, spreading_s=s,
+                            n_frequencies=n, n_directions=15, seed=seed)
+
+
+def out_row(sim):
+    o = sim.outputs()
+    return np.array([getattr(o, n) for n in OUTPUTS])
+
+
+def rel_diff(a, b):
+    """max |a - b| / max |b| per output column (the norm of the equality checks), and its largest value."""
+    scale = np.maximum(np.abs(b).max(axis=0), 1e-12)
+    per = np.abs(a - b).max(axis=0) / scale
+    return per, float(per.max())
+
+
+def input_signal(rows):
+    """An fmpy input signal: rows of (t, drift_angle, heading, wave_mode, wave_hs, wave_tp, wave_direction);
+    a repeated time stamp makes a step (fmpy interpolates Real inputs linearly between rows, and holds the
+    discrete ones - the wave inputs are declared discrete)."""
+    dtype = [("time", np.float64), ("drift_angle", np.float64), ("heading", np.float64), ("wave_mode", np.int32),
+             ("wave_hs", np.float64), ("wave_tp", np.float64), ("wave_direction", np.float64)]
+    return np.array([tuple(r) for r in rows], dtype=dtype)
+
+
+D = math.radians
+# 600 s: drift step -5 -> -2 deg at 150 s, heading step 0 -> 30 deg at 250 s, JONSWAP (Hs 3, Tp 10, from 270 deg)
+# -> Pierson-Moskowitz (Hs 1.5, Tp 9, from 300 deg) at 350 s (cross-fade), heading ramp 30 -> 45 deg over 450-500 s
+SCENARIO = input_signal([
+    (0.0, D(-5), 0.0, 2, 3.0, 10.0, D(270)),
+    (150.0, D(-5), 0.0, 2, 3.0, 10.0, D(270)),
+    (150.0, D(-2), 0.0, 2, 3.0, 10.0, D(270)),
+    (250.0, D(-2), 0.0, 2, 3.0, 10.0, D(270)),
+    (250.0, D(-2), D(30), 2, 3.0, 10.0, D(270)),
+    (350.0, D(-2), D(30), 2, 3.0, 10.0, D(270)),
+    (350.0, D(-2), D(30), 3, 1.5, 9.0, D(300)),
+    (450.0, D(-2), D(30), 3, 1.5, 9.0, D(300)),
+    (500.0, D(-2), D(45), 3, 1.5, 9.0, D(300)),
+    (600.0, D(-2), D(45), 3, 1.5, 9.0, D(300)),
+])
+RECORDED = OUTPUTS + ["drift_angle", "heading", "wave_mode", "wave_hs", "wave_tp", "wave_direction"]
+
+
+def replay_native(table_path, res):
+    """The native model fed the inputs the FMU received: row k of an fmpy result holds the outputs at t_k and the
+    inputs that were set for the step (t_(k-1), t_k] (fmpy samples after the step; row 0: the inputs at
+    initialisation). Returns the native outputs at the same time stamps."""
+    sim = native(table_path)
+    rows = np.zeros((len(res), len(OUTPUTS)))
+    applied = []  # the wave spec in force (empty: none applied yet - calm, no ramp started)
+
+    def apply(r):
+        sim.set_heading(math.degrees(r["heading"]))
+        drift = math.degrees(r["drift_angle"])
+        if abs(drift - sim.model.beta0 * 180 / math.pi) > 1e-9:  # fmpy's interpolation jitters a constant by 1 ulp:
+            sim.set_drift(drift)                                  # the FMU's dead band (each change re-discretises)
+        spec = spec_of(r["wave_mode"], direction=r["wave_direction"], hs=r["wave_hs"], tp=r["wave_tp"])
+        if (applied[0] if applied else None) != spec:
+            sim.set_waves(spec, ramp_s=RAMP)
+        applied[:] = [spec]
+
+    apply(res[0])
+    rows[0] = out_row(sim)
+    for k in range(1, len(res)):
+        apply(res[k])
+        sim.advance_to(float(res["time"][k]))
+        rows[k] = out_row(sim)
+    return rows
+
+
+def result_matrix(res):
+    return np.column_stack([res[n] for n in OUTPUTS])
+
+
+# ---------------------------------------------------------------------------------------------------- tests
+def test_fmu_validates_and_declares_units(fmu_path, md):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(fmu_path) == []
+    units = {v.name: v.unit for v in md.modelVariables}
+    assert units["roll"] == units["yaw"] == units["drift_angle"] == units["heading"] == "rad"
+    assert units["north"] == units["down"] == units["wave_hs"] == "m"
+    assert units["u"] == "m/s" and units["p"] == "rad/s" and units["dt"] == "s"
+    causality = {v.name: v.causality for v in md.modelVariables}
+    assert [n for n in causality if causality[n] == "output"] == OUTPUTS
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
+    xml = ET.fromstring(zipfile.ZipFile(fmu_path).read("modelDescription.xml"))
+    rad = [u for u in xml.iter("Unit") if u.get("name") == "rad"][0]
+    assert float(rad.find("DisplayUnit").get("factor")) == pytest.approx(180 / math.pi)
+    with zipfile.ZipFile(fmu_path) as z:
+        assert {"resources/ship_motions.py", "resources/ship_tables.npz"} <= set(z.namelist())
+
+
+def test_simulate_fmu_equals_native_model_with_changing_inputs(table_path, fmu_dir):
+    """600 s through fmpy.simulate_fmu (steps in drift and heading, a heading ramp, a sea-state change) against the
+    native ShipSimulation fed the same inputs at the same communication points."""
+    res = simulate_fmu(fmu_dir, stop_time=600.0, output_interval=0.05, input=SCENARIO, output=RECORDED)
+    t = res["time"]
+    assert len(t) == 12001 and np.allclose(np.diff(t), 0.05, atol=1e-9)
+    fmu_out = result_matrix(res)
+    ref = replay_native(table_path, res)
+    per, worst = rel_diff(fmu_out, ref)
+    assert worst <= 1e-9, dict(zip(OUTPUTS, per))
+    # the inputs did reach the model: drift (v), heading (yaw), sea state (wave elevation)
+    i = lambda tt: int(round(tt / 0.05))  # noqa: E731
+    U = res["u"][0]
+    assert res["v"][i(100):i(150)].mean() == pytest.approx(U * D(5), rel=0.05)
+    assert res["v"][i(200):i(250)].mean() == pytest.approx(U * D(2), rel=0.05)
+    assert res["yaw"][i(300):i(350)].mean() == pytest.approx(D(30), abs=D(3))  # + mean wave-induced yaw
+    assert res["yaw"][i(550):].mean() == pytest.approx(D(45), abs=D(3))
+    assert res["wave_elevation"][i(100):i(350)].std() > 1.4 * res["wave_elevation"][i(450):].std()
+
+
+@pytest.fixture(scope="session")
+def comm_step_runs(fmu_dir):
+    sig = input_signal([(0.0, D(-5), 0.0, 2, 3.0, 10.0, D(270)), (100.0, D(-5), 0.0, 2, 3.0, 10.0, D(270)),
+                        (100.0, D(-3), D(10), 2, 3.0, 10.0, D(270)), (200.0, D(-3), D(10), 2, 3.0, 10.0, D(270))])
+    return {h: simulate_fmu(fmu_dir, stop_time=200.0, output_interval=h, input=sig, output=OUTPUTS)
+            for h in (0.01, 0.05, 0.2)}
+
+
+def test_communication_step_sizes_agree(comm_step_runs):
+    """Communication steps 0.2, 0.05 and 0.01 s with the internal dt = 0.05 s, compared every 0.2 s.
+
+    0.2 s = 4 whole internal steps: the same arithmetic as 0.05 s (measured 1e-14). 0.01 s: every communication
+    step is one exact first-order-hold step of 0.01 s, i.e. the excitation is interpolated linearly over 0.01 s
+    instead of 0.05 s - the integrator's only approximation, O((omega_e h)^2 / 12) relative: measured 1.3e-4 over
+    the first 100 s (constant inputs). The drift/heading step at 100 s changes the excitation discontinuously; a
+    step of the inputs acts over the first communication step (the force is linear over each step), so 0.01 and
+    0.05 s differ by O(h) there, mostly in the slow yaw/sway modes (course-keeping period 300 s): 4.2e-3 of the
+    largest |r|, 2.6e-3 of |yaw| over the whole run."""
+    at = {}
+    for h, res in comm_step_runs.items():
+        k = np.round(res["time"] / 0.2).astype(int)
+        on_grid = np.abs(res["time"] - 0.2 * k) < 1e-9
+        at[h] = result_matrix(res)[on_grid]
+        assert len(at[h]) == 1001
+    _, d_02 = rel_diff(at[0.2], at[0.05])
+    _, d_smooth = rel_diff(at[0.01][:500], at[0.05][:500])   # t < 100 s: constant inputs
+    per, d_all = rel_diff(at[0.01], at[0.05])
+    print(f"comm step 0.2 vs 0.05: {d_02:.2e}; 0.01 vs 0.05: {d_smooth:.2e} (t < 100 s), {d_all:.2e} (whole run, "
+          f"{dict(zip(OUTPUTS, per.round(6)))})")
+    assert d_02 <= 1e-9
+    assert d_smooth <= 5e-4
+    assert d_all <= 1e-2
+    # and the position (integrated velocity) agrees to a few mm over 200 s
+    assert np.abs(at[0.01][:, :2] - at[0.05][:, :2]).max() < 0.01
+
+
+def test_two_instances_are_independent_and_reset_restores_the_initial_state(table_path, md, fmu_dir):
+    pa = dict(heading0=D(20), north0=10.0, east0=-5.0)
+    ia = dict(heading=D(20), drift_angle=D(-5), wave_mode=1, wave_amplitude=1.5, wave_period=11.0,
+              wave_direction=D(290))
+    pb = dict(dt=0.1, seed=7, n_frequencies=80, wave_ramp_time=10.0)
+    ib = dict(drift_angle=D(3), wave_mode=2, wave_hs=2.0, wave_tp=9.0, wave_direction=D(45), wave_spreading=4.0)
+    a, b = Host(md, fmu_dir, "a"), Host(md, fmu_dir, "b")
+    try:
+        a.init(pa, ia)
+        b.init(pb, ib)
+        ra, rb = [a.outputs()], [b.outputs()]
+        for k in range(600):  # interleaved, different communication steps: a 0.05 s, b 0.1 s every other step
+            a.step(0.05)
+            ra.append(a.outputs())
+            if k % 2 == 1:
+                b.step(0.1)
+                rb.append(b.outputs())
+        ra, rb = np.array(ra), np.array(rb)
+
+        sa = native(table_path, heading0=D(20), north0=10.0, east0=-5.0)
+        sa.set_heading(20.0)
+        sa.set_drift(-5.0)
+        sa.set_waves(RegularWaveSpec(1.5, 11.0, 290.0), ramp_s=RAMP)
+        na = [out_row(sa)]
+        for k in range(1, 601):
+            sa.advance_to(0.05 * k)
+            na.append(out_row(sa))
+        sb = native(table_path, dt=0.1)
+        sb.set_drift(3.0)
+        sb.set_waves(IrregularSeaSpec(hs=2.0, tp=9.0, direction_deg=45.0, spreading_s=4.0, n_frequencies=80, seed=7),
+                     ramp_s=10.0)
+        nb = [out_row(sb)]
+        for k in range(1, 301):
+            sb.advance_to(0.1 * k)
+            nb.append(out_row(sb))
+        assert rel_diff(ra, np.array(na))[1] <= 1e-9
+        assert rel_diff(rb, np.array(nb))[1] <= 1e-9
+        assert np.abs(ra[-1] - rb[-1]).max() > 1.0  # they really are different runs
+
+        # fmi2Reset: back to the state after fmi2Instantiate (pythonfmu re-creates the slave), then the same run
+        a.fmu.reset()
+        assert np.allclose(a.outputs()[:2], 0.0)  # default parameters again: north0 = east0 = 0
+        a.init(pa, ia)
+        rerun = [a.outputs()]
+        for _ in range(600):
+            a.step(0.05)
+            rerun.append(a.outputs())
+        assert np.array_equal(np.array(rerun), ra)
+        # b was not disturbed by a's reset
+        b.step(0.1)
+        sb.advance_to(30.1)
+        assert rel_diff(b.outputs()[None], out_row(sb)[None])[1] <= 1e-9
+    finally:
+        a.close()
+        b.close()
+
+
+@pytest.mark.parametrize("bad,words", [
+    (dict(drift_angle=float("nan")), ["drift_angle", "finite"]),
+    (dict(drift_angle=D(25)), ["drift_angle", "outside the table's range"]),
+    (dict(heading=float("inf")), ["heading", "finite"]),
+    (dict(wave_mode=1, wave_period=30.0), ["wave period", "outside the table's range"]),
+    (dict(wave_tp=2.0), ["peak period", "outside the table's range"]),
+    (dict(wave_hs=float("nan")), ["wave_hs", "finite"]),
+    (dict(wave_mode=7), ["wave_mode", "must be one of"]),
+    (dict(wave_gamma=0.5), ["gamma"]),
+])
+def test_bad_inputs_are_refused_with_a_logged_error_and_the_state_is_kept(table_path, md, fmu_dir, bad, words):
+    good = dict(drift_angle=D(-5), heading=0.0, wave_mode=2, wave_hs=3.0, wave_tp=10.0, wave_direction=D(270))
+    h = Host(md, fmu_dir, "bad")
+    try:
+        h.init({}, good)
+        for _ in range(20):
+            h.step(0.05)
+        before = h.outputs()
+        h.set(**bad)
+        with pytest.raises(FMICallException) as exc:
+            h.step(0.05)
+        assert exc.value.status == fmi2Discard
+        errors = [m for s, c, m in h.messages if s == fmi2Error]
+        assert errors and all(w in errors[-1] for w in words), h.messages
+        assert "state unchanged" in errors[-1]
+        assert np.array_equal(h.outputs(), before)  # Host.step did not advance h.t: the step was refused
+        # the host survives and the instance goes on from the last good state once the input is corrected
+        restore = dict(good, wave_period=10.0, wave_gamma=3.3)
+        h.set(**{k: restore[k] for k in bad})
+        for _ in range(20):
+            h.step(0.05)
+        sim = native(table_path)
+        sim.set_heading(0.0)
+        sim.set_drift(-5.0)
+        sim.set_waves(spec_of(2, direction=D(270)), ramp_s=RAMP)
+        sim.advance_to(h.t)
+        assert rel_diff(h.outputs()[None], out_row(sim)[None])[1] <= 1e-9
+    finally:
+        h.close()
+
+
+def test_wrong_communication_point_and_bad_parameter_are_refused(md, fmu_dir):
+    h = Host(md, fmu_dir, "badtime")
+    try:
+        h.init()
+        h.step(0.05)
+        with pytest.raises(FMICallException) as exc:
+            h.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.05)
+        assert exc.value.status == fmi2Discard
+        assert "does not match the model time" in h.messages[-1][2]
+        h.step(0.05)  # the right point still works
+    finally:
+        h.close()
+    h = Host(md, fmu_dir, "baddt")
+    try:
+        h.init(dict(dt=0.0))
+        assert any(s == fmi2Error and "time step dt" in m for s, c, m in h.messages), h.messages
+        with pytest.raises(FMICallException) as exc:
+            h.step(0.05)
+        assert exc.value.status == fmi2Discard
+    finally:
+        h.close()
+
+
+def test_build_refuses_bad_tables_without_leaving_a_file(tmp_path):
+    from fmu.build import build_fmu
+
+    with pytest.raises(TableError, match="does not exist"):
+        build_fmu(str(tmp_path / "missing.npz"), str(tmp_path / "x.fmu"))
+    bad = tmp_path / "bad.npz"
+    bad.write_text("not a table")
+    with pytest.raises(TableError):
+        build_fmu(str(bad), str(tmp_path / "x.fmu"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.npz"]
+
+
+def test_cli_fmu_build(table_path, tmp_path, capsys):
+    from hydro.cli import main
+
+    assert main(["fmu", "build", "--tables", str(tmp_path / "missing.npz"), "--out", str(tmp_path / "S.fmu")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hydro: error:") and "missing.npz" in err
+    assert main(["fmu", "build", "--tables", table_path, "--out", str(tmp_path / "nodir" / "S.fmu")]) == 2
+    assert "hydro: error:" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+    assert main(["fmu", "build", "--tables", table_path, "--out", str(tmp_path / "S.fmu")]) == 0
+    assert "S.fmu" in capsys.readouterr().out
+    assert read_model_description(str(tmp_path / "S.fmu")).coSimulation.modelIdentifier == "ShipMotions"
+
+
+def test_readme_lists_every_variable():
+    from pathlib import Path
+
+    from fmu import ship_motions
+
+    text = (Path(ship_motions.__file__).parent / "README.md").read_text()
+    for name in list(ship_motions.PARAMETERS) + list(ship_motions.INPUTS) + list(ship_motions.OUTPUTS):
+        assert f"| `{name}` |" in text, name
