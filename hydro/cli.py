@@ -655,6 +655,20 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--roll-damping", choices=["ikeda", "critical", "none"], default="ikeda",
                    help="viscous roll damping model of the S-175 RAOs (default ikeda)")
     d.set_defaults(func=cmd_demo)
+
+    def cmd_fmu_build(args, out=None):  # the FMU adapter (issue 7): fmu/build.py, fmu/README.md
+        from fmu.build import cli_build
+
+        return cli_build(args, out)
+
+    fm = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMU of the time-domain model (fmu/README.md)")
+    fm_sub = fm.add_subparsers(dest="fmu_command", metavar="FMU_COMMAND", required=True)
+    fb = fm_sub.add_parser("build", help="build ShipMotions.fmu from a table file",
+                           description="Build the ShipMotions FMU (FMI 2.0 co-simulation, pythonfmu) with the table "
+                                       "in its resources; see fmu/README.md for its variables.")
+    fb.add_argument("--tables", required=True, help="table file from hydro tables (or hydro demo)")
+    fb.add_argument("--out", default="ShipMotions.fmu", help="FMU file to write (default ShipMotions.fmu)")
+    fb.set_defaults(func=cmd_fmu_build)
     return p
 
 
