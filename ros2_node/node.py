@@ -10,6 +10,7 @@ after that tick's publication, i.e. from model time t_k on, and announced on ~/e
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import json
 import math
@@ -24,8 +25,13 @@ import rclpy.signals
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -35,7 +41,12 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
 
 from hydro.frames import ned_to_enu
-from hydro.simulation import InputError, IrregularSeaSpec, RegularWaveSpec, ShipSimulation
+from hydro.simulation import (
+    InputError,
+    IrregularSeaSpec,
+    RegularWaveSpec,
+    ShipSimulation,
+)
 
 from .mcap_log import McapLog
 from .msgdefs import type_name
@@ -169,6 +180,7 @@ class ShipMotionNode(Node):
         self.start_ns = None        # stamp of model time 0
         self.finished = False
         self.late_ticks = 0         # real-time ticks that came so late that grid points were not published
+        self._lateness = collections.deque(maxlen=100_000)  # timer callback time - nominal tick time [ns]
 
         # ---------------------------------------------------------------- MCAP log
         path = p["mcap_path"] or os.path.join("runs", time.strftime("ship_motion_%Y%m%d_%H%M%S.mcap"))
@@ -301,16 +313,20 @@ class ShipMotionNode(Node):
     def on_timer(self):
         """Real time (the node's clock, sim time with use_sim_time): the grid tick nearest to now."""
         now = self.get_clock().now().nanoseconds
+        until = self.timer.time_until_next_call()
+        # the timer's own schedule: this call's nominal time (the latest period boundary <= now)
+        nominal = now if until is None else now + until - self.timer.timer_period_ns
         if self.start_ns is None:
             if now == 0:      # use_sim_time and no /clock yet
                 return
-            self._start(now)
-        k = round((now - self.start_ns) * self.rate_hz * 1e-9)
+            self._start(nominal)
+        k = round((nominal - self.start_ns) * self.rate_hz * 1e-9)
         if self.k_end is not None:
             k = min(k, self.k_end)
         if k <= self._k:
             return
         self.late_ticks += k - self._k - 1 if self._k >= 0 else 0
+        self._lateness.append(now - self._stamp_ns(k))
         self.tick(k)
 
     def on_ftrt_batch(self):
@@ -398,6 +414,14 @@ class ShipMotionNode(Node):
         d.setdefault("k", self._k)
         self._send(self.events_pub, String(data=json.dumps(d)), self._now_ns())
 
+    def timer_lateness_ms(self) -> dict:
+        """Real-time mode: p50, p99 and max of |timer callback time - nominal tick time| [ms] (the node's own
+        view of its jitter; empty faster than real time)."""
+        if not self._lateness:
+            return {}
+        a = sorted(abs(x) * 1e-6 for x in self._lateness)
+        return {"p50": a[len(a) // 2], "p99": a[min(len(a) - 1, int(0.99 * len(a)))], "max": a[-1], "n": len(a)}
+
     # ------------------------------------------------------------------ stop
     def stop(self, reason: str = "stopped"):
         """Stop the timers, announce the stop and close the MCAP log (idempotent)."""
@@ -407,7 +431,8 @@ class ShipMotionNode(Node):
         self.timer.cancel()
         self.flush_timer.cancel()
         self._event({"event": "stop", "reason": reason, "k": self._k, "t": max(self._k, 0) / self.rate_hz,
-                     "late_ticks": self.late_ticks, "counts": dict(self.log.counts)})
+                     "late_ticks": self.late_ticks, "timer_lateness_ms": self.timer_lateness_ms(),
+                     "counts": dict(self.log.counts)})
         self.log.close()
         self.get_logger().info(f"stopped ({reason}) at t = {max(self._k, 0) / self.rate_hz:.2f} s; "
                                f"log {self.mcap_path}: {sum(self.log.counts.values())} messages")

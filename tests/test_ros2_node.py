@@ -21,21 +21,21 @@ import pytest
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # before rclpy initialises its middleware
 
-import rclpy  # noqa: E402
-from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped  # noqa: E402
-from nav_msgs.msg import Odometry  # noqa: E402
-from rcl_interfaces.srv import SetParameters, SetParametersAtomically  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from std_msgs.msg import String  # noqa: E402
+import rclpy
+from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.srv import SetParameters, SetParametersAtomically
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from std_msgs.msg import String
 
-from hydro.frames import ned_to_enu  # noqa: E402
-from hydro.hull import load_ship  # noqa: E402
-from hydro.simulation import ShipSimulation  # noqa: E402
-from hydro.tables import build_tables, save_tables  # noqa: E402
-from ros2_node.mcap_log import read_log  # noqa: E402
-from ros2_node.node import EVENTS_QOS, run_demo, spec_from_json  # noqa: E402
+from hydro.frames import ned_to_enu
+from hydro.hull import load_ship
+from hydro.simulation import ShipSimulation
+from hydro.tables import build_tables, save_tables
+from ros2_node.mcap_log import read_log
+from ros2_node.node import EVENTS_QOS, run_demo, spec_from_json
 
 BIN = os.path.dirname(sys.executable)
 NODE = os.path.join(BIN, "ship-motion-node")
@@ -163,7 +163,7 @@ def native_run(tables, events, k_last, skip_apply=()):
     applies = {e["k"]: e for e in events if e["event"] == "apply"}
     heading, yaw_rate = start["heading_deg"], 0.0
     states, zeta = {}, {}
-    for j in range(0, k_last + 1):
+    for j in range(k_last + 1):
         o = sim.advance_to(j / rate)
         states[j] = _enu_vec(ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q,
                                         o.r))

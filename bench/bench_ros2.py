@@ -1,0 +1,143 @@
+"""ROS 2 node benchmark (issue 8; figures printed, never asserted): S-175 table, irregular JONSWAP beam sea
+(Hs 3 m, Tp 10 s, 200 components), drift -5 deg.
+
+1. Real time at 100 Hz (wall clock), the node as a separate process, for --seconds: the interval jitter
+   |receive interval - 10 ms| measured in a subscriber in this process, the latency receive time - header stamp
+   (same machine, same system clock; includes the timer's lateness, serialisation, DDS and the subscriber's
+   executor), and the node's own timer lateness |callback time - nominal tick time| (its stop event).
+   Goal: p99 jitter <= 2 ms.
+2. Faster than real time (in-process, run_demo): the achieved real-time factor at 20 Hz and 100 Hz output, and the
+   model's own factor (ShipSimulation.advance_to on the same grid, no ROS) for comparison.
+
+Run: .venv/bin/python bench/bench_ros2.py [--tables out/s175_fn015.npz] [--seconds 20] [--ftrt-duration 600]
+"""
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from std_msgs.msg import String
+
+from ros2_node.node import EVENTS_QOS, run_demo
+
+DOMAIN = 69
+
+
+def _pct(a):
+    a = np.asarray(a)
+    return f"p50 {np.percentile(a, 50):.3f}  p99 {np.percentile(a, 99):.3f}  max {a.max():.3f} ms (n = {a.size})"
+
+
+def realtime(tables, seconds, rate=100.0):
+    tmp = tempfile.mkdtemp()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN))
+    args = [os.path.join(os.path.dirname(sys.executable), "ship-motion-node"), "--ros-args",
+            "-p", f"tables:={tables}", "-p", f"rate_hz:={rate}", "-p", "waves.kind:=jonswap", "-p", "waves.hs:=3.0",
+            "-p", "waves.tp:=10.0", "-p", "waves.direction_deg:=270.0", "-p", "drift_deg:=-5.0",
+            "-p", f"mcap_path:={os.path.join(tmp, 'bench.mcap')}"]
+    proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN)
+    node = rclpy.create_node("bench_listener", context=ctx)
+    rx, events = [], []
+    node.create_subscription(Odometry, "/ship_motion/odom",
+                             lambda m: rx.append((time.time_ns(), m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)),
+                             100)
+    node.create_subscription(String, "/ship_motion/events", lambda m: events.append(json.loads(m.data)), EVENTS_QOS)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    th = threading.Thread(target=ex.spin, daemon=True)
+    th.start()
+    try:
+        t_end = time.monotonic() + 60
+        while not rx and time.monotonic() < t_end:
+            time.sleep(0.05)
+        if not rx:
+            raise SystemExit("no odometry received from the node within 60 s")
+        time.sleep(1.0)  # settle after discovery
+        n0 = len(rx)
+        time.sleep(seconds)
+        sample = rx[n0:]
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=20)
+        t_end = time.monotonic() + 5
+        while not any(e["event"] == "stop" for e in events) and time.monotonic() < t_end:
+            time.sleep(0.05)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        ex.shutdown(timeout_sec=1)
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    recv = np.array([r for r, _ in sample], dtype=np.int64)
+    stamps = np.array([s for _, s in sample], dtype=np.int64)
+    period_ms = 1e3 / rate
+    jitter = np.abs(np.diff(recv) * 1e-6 - period_ms)
+    latency = (recv - stamps) * 1e-6
+    print(f"real time {rate:g} Hz, {seconds:g} s, subscriber in another process:")
+    print(f"  rate by receive times {(len(recv) - 1) / ((recv[-1] - recv[0]) * 1e-9):.3f} Hz, "
+          f"stamps {(len(stamps) - 1) / ((stamps[-1] - stamps[0]) * 1e-9):.3f} Hz")
+    print(f"  interval jitter |dt_rx - {period_ms:g} ms|: {_pct(jitter)}")
+    print(f"  latency receive - stamp:         {_pct(latency)}")
+    stop = next((e for e in events if e["event"] == "stop"), None)
+    if stop and stop.get("timer_lateness_ms"):
+        tl = stop["timer_lateness_ms"]
+        print(f"  node's timer lateness (own):     p50 {tl['p50']:.3f}  p99 {tl['p99']:.3f}  max {tl['max']:.3f} ms "
+              f"(n = {tl['n']}), skipped ticks {stop['late_ticks']}")
+
+
+def ftrt(tables, duration):
+    tmp = tempfile.mkdtemp()
+    for rate in (20.0, 100.0):
+        s = run_demo(tables, os.path.join(tmp, f"ftrt_{rate:g}.mcap"), duration_s=duration, rate_hz=rate,
+                     domain_id=DOMAIN)
+        size = os.path.getsize(s["mcap_path"]) / 1e6
+        print(f"faster than real time, {rate:g} Hz output, {duration:g} s: real-time factor {s['realtime_factor']:.0f} "
+              f"({s['wall_s']:.2f} s wall, {1e6 * s['wall_s'] / s['ticks']:.0f} us per tick, {s['messages']} messages, "
+              f"MCAP {size:.1f} MB; setup {s['setup_s']:.1f} s)")
+    from hydro.simulation import IrregularSeaSpec, ShipSimulation
+
+    sim = ShipSimulation.from_file(tables, beta0_deg=-5.0)
+    sim.set_waves(IrregularSeaSpec(3.0, 10.0, 270.0))
+    for rate in (20.0, 100.0):
+        sim.reset()
+        sim.set_drift(-5.0)
+        sim.set_waves(IrregularSeaSpec(3.0, 10.0, 270.0))
+        n = int(duration * rate)
+        t0 = time.perf_counter()
+        for k in range(1, n + 1):
+            sim.advance_to(k / rate)
+        w = time.perf_counter() - t0
+        print(f"model alone (advance_to on the {rate:g} Hz grid): real-time factor {duration / w:.0f} "
+              f"({1e6 * w / n:.0f} us per tick)")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--tables", default=os.path.join(os.path.dirname(__file__), "..", "out", "s175_fn015.npz"))
+    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--ftrt-duration", type=float, default=600.0)
+    args = ap.parse_args()
+    tables = os.path.abspath(args.tables)
+    if not os.path.isfile(tables):
+        raise SystemExit(f"{tables}: no such table file (run `hydro demo` or pass --tables)")
+    realtime(tables, args.seconds)
+    ftrt(tables, args.ftrt_duration)
+
+
+if __name__ == "__main__":
+    main()
