@@ -431,3 +431,37 @@ def test_replay_errors_exit_nonzero_with_a_message(tmp_path):
     for path, message in ((tmp_path / "missing.mcap", "no such file"), (bad, "not a readable MCAP")):
         p = subprocess.run([REPLAY, str(path)], env=_env(65), capture_output=True, text=True, timeout=60)
         assert p.returncode == 2 and message in p.stderr and "Traceback" not in p.stderr, p.stderr
+
+
+def test_use_sim_time_stamps_follow_the_clock_topic(tables_path, tmp_path):
+    """With use_sim_time the node ticks on /clock (here 2x faster than the wall clock, from 1000 s): the stamps
+    are sim times on the node's grid, and SIGINT stops it cleanly."""
+    from rosgraph_msgs.msg import Clock as ClockMsg
+
+    proc, err = _start_node(66, tables_path, str(tmp_path / "sim.mcap"), "use_sim_time:=true", tmp_path=tmp_path)
+    lis = Listener(66, topics=("odom",))
+    clock = lis.node.create_publisher(ClockMsg, "/clock", 10)
+    try:
+        t_sim, t_end, first = 1000.0, time.monotonic() + 40.0, None
+        while time.monotonic() < t_end:
+            t_sim += 0.02
+            clock.publish(ClockMsg(clock=rclpy.time.Time(nanoseconds=round(t_sim * 1e9)).to_msg()))
+            time.sleep(0.01)
+            with lis.lock:
+                if lis.odom and first is None:
+                    first = time.monotonic()
+            if first is not None and time.monotonic() - first > 3.0:
+                break
+        rc = _stop(proc, signal.SIGINT)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        lis.close()
+    err.seek(0)
+    assert rc == 0, err.read()
+    stamps = np.array([_stamp_ns(m.header) for _, m in lis.odom]) * 1e-9
+    assert len(stamps) > 1.5 * 3.0 * RATE * 0.8          # ~2x the wall-clock rate
+    assert stamps[0] > 1000.0 and stamps[-1] <= t_sim + 1e-6
+    steps = np.diff(stamps) * RATE  # on the grid: whole periods (a period is skipped if /clock jumps past it)
+    assert np.allclose(steps, np.round(steps), atol=1e-4) and np.all(steps >= 1 - 1e-4)
+    assert np.mean(np.round(steps) == 1) > 0.9
