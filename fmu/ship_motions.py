@@ -199,8 +199,8 @@ class ShipMotions(Fmi2Slave):
         self._applied_spec = None
         self._update_outputs()
 
-    def _update_outputs(self):
-        o = self._sim.outputs()
+    def _update_outputs(self, o=None):
+        o = self._sim.outputs() if o is None else o
         self._out = {n: float(getattr(o, n)) for n in OUTPUTS}
 
     def _wave_spec(self, sim):
@@ -296,8 +296,7 @@ class ShipMotions(Fmi2Slave):
                 return self._refuse(f"communication point t = {current_time} does not match the model time "
                                     f"{sim.t + self._t_start} (no rollback: canGetAndSetFMUstate is false)")
             self._apply_inputs()
-            sim.advance_to(sim.t + h if h > 0 else sim.t)
-            self._update_outputs()
+            self._update_outputs(sim.advance_to(t + h) if h > 0 else None)
             return True
         except _Refused as exc:
             return self._refuse(f"step at t = {current_time} refused, state unchanged: {exc}")

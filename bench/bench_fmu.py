@@ -1,0 +1,136 @@
+"""Real-time factor of the ShipMotions FMU through fmpy (issue 7 goal: >= 500x at a 0.05 s communication step),
+next to the native model, and where the time goes.
+
+Irregular long-crested beam sea (JONSWAP Hs 3 m, Tp 10 s from port, 200 components), drift -5 deg, 600 s, 0.05 s.
+Rows:
+  fmpy.simulate_fmu  - the host loop of fmpy (input, doStep, recorder of the 13 outputs), irregular sea and calm;
+  FMU2Slave loop     - doStep + one getReal of the 13 outputs per step from Python (no fmpy recorder);
+  native advance_to  - ShipSimulation.advance_to every 0.05 s, which returns the outputs (what do_step calls);
+  native model.run   - the block run (inputs constant, vectorised).
+The FMU's own overhead per step = FMU2Slave loop - native advance_to (same sea); fmpy's = simulate_fmu - FMU2Slave.
+The calm rows show the part that does not depend on the wave excitation.
+Run: .venv/bin/python bench/bench_fmu.py [--tables out/s175_fn015.npz] [--duration 600] [--repeat 3]
+"""
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+
+OUTPUTS = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r", "wave_elevation"]
+
+
+def best(f, repeat):
+    walls = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        f()
+        walls.append(time.perf_counter() - t0)
+    return min(walls)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--tables", default=os.path.join(os.path.dirname(HERE), "out", "s175_fn015.npz"))
+    ap.add_argument("--duration", type=float, default=600.0)
+    ap.add_argument("--step", type=float, default=0.05)
+    ap.add_argument("--components", type=int, default=200)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+
+    from fmpy import extract, read_model_description, simulate_fmu
+    from fmpy.fmi2 import FMU2Slave
+
+    from fmu.build import build_fmu
+    from hydro.simulation import IrregularSeaSpec, ShipSimulation
+
+    tmp = tempfile.mkdtemp(prefix="bench_fmu_")
+    t0 = time.perf_counter()
+    fmu = build_fmu(args.tables, os.path.join(tmp, "ShipMotions.fmu"))
+    print(f"build_fmu: {time.perf_counter() - t0:.1f} s (includes the fluid-memory fit, cached for the runs below)")
+    fmu_dir = extract(fmu, unzipdir=os.path.join(tmp, "x"))
+    md = read_model_description(fmu_dir)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    n = int(round(args.duration / args.step))
+    D = math.radians
+    sea = dict(wave_mode=2, wave_hs=3.0, wave_tp=10.0, wave_direction=D(270.0), drift_angle=D(-5.0), heading=0.0)
+    calm = dict(sea, wave_mode=0)
+    params = dict(n_frequencies=args.components)
+    print(f"{args.duration:g} s at {args.step:g} s ({n} steps), JONSWAP Hs 3 m Tp 10 s from 270 deg, "
+          f"{args.components} components, drift -5 deg; best of {args.repeat}")
+
+    rows = []
+
+    def report(name, wall):
+        rows.append((name, wall))
+        print(f"  {name:<34s} {args.duration / wall:8.0f}x real time  {1e6 * wall / n:7.1f} us/step")
+
+    for label, inputs in (("irregular", sea), ("calm", calm)):
+        report(f"fmpy.simulate_fmu, {label}",
+               best(lambda: simulate_fmu(fmu_dir, stop_time=args.duration, output_interval=args.step,
+                                         start_values=dict(params, **inputs), output=OUTPUTS), args.repeat))
+
+    def slave_loop(inputs):
+        s = FMU2Slave(guid=md.guid, unzipDirectory=fmu_dir, modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName="bench")
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.setInteger([vr["n_frequencies"]], [args.components])
+        s.enterInitializationMode()
+        s.setInteger([vr["wave_mode"]], [inputs["wave_mode"]])
+        reals = [k for k in inputs if k != "wave_mode"]
+        s.setReal([vr[k] for k in reals], [inputs[k] for k in reals])
+        s.exitInitializationMode()
+        out_vr = [vr[k] for k in OUTPUTS]
+        t0 = time.perf_counter()
+        for k in range(n):
+            s.doStep(currentCommunicationPoint=k * args.step, communicationStepSize=args.step)
+            s.getReal(out_vr)
+        wall = time.perf_counter() - t0
+        s.terminate()
+        s.freeInstance()
+        return wall
+
+    for label, inputs in (("irregular", sea), ("calm", calm)):
+        report(f"FMU2Slave loop, {label}", min(slave_loop(inputs) for _ in range(args.repeat)))
+
+    def native(inputs, block=False):
+        sim = ShipSimulation.from_file(args.tables, dt=args.step)
+        sim.set_drift(-5.0)
+        if inputs["wave_mode"]:
+            sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=270.0, n_frequencies=args.components),
+                          ramp_s=30.0)
+        t0 = time.perf_counter()
+        if block:
+            sim.model.run(n)
+        else:
+            for k in range(1, n + 1):
+                sim.advance_to(k * args.step)  # returns the outputs
+        return time.perf_counter() - t0
+
+    for label, inputs in (("irregular", sea), ("calm", calm)):
+        report(f"native advance_to, {label}", min(native(inputs) for _ in range(args.repeat)))
+    report("native model.run (block), irregular", min(native(sea, block=True) for _ in range(args.repeat)))
+
+    w = dict(rows)
+    us = lambda a, b: 1e6 * (w[a] - w[b]) / n  # noqa: E731
+    print("per-step overhead:")
+    print(f"  FMU (pythonfmu do_step + getReal):  {us('FMU2Slave loop, irregular', 'native advance_to, irregular'):6.1f}"
+          f" us irregular, {us('FMU2Slave loop, calm', 'native advance_to, calm'):6.1f} us calm")
+    print(f"  fmpy host loop (input, recorder):   {us('fmpy.simulate_fmu, irregular', 'FMU2Slave loop, irregular'):6.1f}"
+          f" us irregular, {us('fmpy.simulate_fmu, calm', 'FMU2Slave loop, calm'):6.1f} us calm")
+    print(f"  wave excitation (native irregular - calm): {us('native advance_to, irregular', 'native advance_to, calm'):6.1f} us")
+    rtf = args.duration / w["fmpy.simulate_fmu, irregular"]
+    print(f"fmpy real-time factor {rtf:.0f}x (goal >= 500x): {'met' if rtf >= 500 else 'NOT met'}")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
