@@ -121,12 +121,15 @@ def main():
 
     w = dict(rows)
     us = lambda a, b: 1e6 * (w[a] - w[b]) / n  # noqa: E731
-    print("per-step overhead:")
-    print(f"  FMU (pythonfmu do_step + getReal):  {us('FMU2Slave loop, irregular', 'native advance_to, irregular'):6.1f}"
-          f" us irregular, {us('FMU2Slave loop, calm', 'native advance_to, calm'):6.1f} us calm")
-    print(f"  fmpy host loop (input, recorder):   {us('fmpy.simulate_fmu, irregular', 'FMU2Slave loop, irregular'):6.1f}"
-          f" us irregular, {us('fmpy.simulate_fmu, calm', 'FMU2Slave loop, calm'):6.1f} us calm")
-    print(f"  wave excitation (native irregular - calm): {us('native advance_to, irregular', 'native advance_to, calm'):6.1f} us")
+    fmu_irr = us("FMU2Slave loop, irregular", "native advance_to, irregular")
+    fmu_calm = us("FMU2Slave loop, calm", "native advance_to, calm")
+    host_irr = us("fmpy.simulate_fmu, irregular", "FMU2Slave loop, irregular")
+    host_calm = us("fmpy.simulate_fmu, calm", "FMU2Slave loop, calm")
+    waves = us("native advance_to, irregular", "native advance_to, calm")
+    print("per-step overhead (differences of best-of times; noisy on a shared machine):")
+    print(f"  FMU (pythonfmu do_step + getReal):  {fmu_irr:6.1f} us irregular, {fmu_calm:6.1f} us calm")
+    print(f"  fmpy host loop (input, recorder):   {host_irr:6.1f} us irregular, {host_calm:6.1f} us calm")
+    print(f"  wave excitation (native irregular - calm): {waves:6.1f} us")
     rtf = args.duration / w["fmpy.simulate_fmu, irregular"]
     print(f"fmpy real-time factor {rtf:.0f}x (goal >= 500x): {'met' if rtf >= 500 else 'NOT met'}")
 

@@ -6,7 +6,6 @@ extracted folder and share one fluid-memory fit (fmu/ship_motions.py caches it p
 
 import math
 import zipfile
-from ctypes import byref
 from xml.etree import ElementTree as ET
 
 import numpy as np
@@ -384,6 +383,26 @@ def test_wrong_communication_point_and_bad_parameter_are_refused(md, fmu_dir):
         with pytest.raises(FMICallException) as exc:
             h.step(0.05)
         assert exc.value.status == fmi2Discard
+    finally:
+        h.close()
+
+
+def test_heading_input_follows_heading0_until_set(table_path, md, fmu_dir):
+    h = Host(md, fmu_dir, "heading0")
+    try:
+        h.init(dict(heading0=D(90), north0=5.0), dict(drift_angle=D(-5)))
+        o0 = h.outputs()
+        assert o0[OUTPUTS.index("yaw")] == pytest.approx(D(90)) and o0[0] == pytest.approx(5.0)
+        for _ in range(100):
+            h.step(0.05)
+        o = h.outputs()
+        U = o[OUTPUTS.index("u")]
+        # heading east, drifting to starboard (south) at V0 = U sin 5 deg
+        assert o[OUTPUTS.index("east")] == pytest.approx(5.0 * U, rel=1e-6)
+        assert o[0] == pytest.approx(5.0 - 5.0 * U * D(5), rel=1e-6)
+        h.set(heading=0.0)  # now the input rules
+        h.step(0.05)
+        assert h.outputs()[OUTPUTS.index("yaw")] == pytest.approx(0.0, abs=1e-9)
     finally:
         h.close()
 
