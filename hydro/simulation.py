@@ -87,7 +87,7 @@ _CACHE: dict = {}
 _CACHE_LOCK = threading.Lock()
 
 
-def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.999) -> _ModelData:
+def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) -> _ModelData:
     """The tables of a file and the fluid-memory fit to them, cached per (file, modification time, fn, target):
     several instances (FMU instances, resets, node restarts) share one fit. Raises hydro.tables.TableError for a
     missing or malformed file."""

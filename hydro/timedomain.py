@@ -188,6 +188,23 @@ class ShipMotionModel:
             raise InputError(f"heading {h} deg must be a finite number")
         return float(h)
 
+    def restoring_matrix(self) -> np.ndarray:
+        """The model's total stiffness: hydrostatics C + the speed stiffness C_speed = -D of the heave-pitch block +
+        the course-keeping springs in sway and yaw. Sway and yaw have no restoring; D of yaw (U^2 A22-type terms)
+        is the destabilising Munk moment of a ship without rudder (divergence time ~9 s for the S-175 at Fn 0.15).
+        The model describes the wave-induced motion about a mean course held by the inputs (autopilot), so sway and
+        yaw get weak course-keeping springs of period `course_keeping_period` instead (docs/theory/timedomain.md
+        section 1): at wave frequencies the yaw response therefore differs from the free-ship RAO of the tables by
+        the Munk term, D66/(omega_e^2 (M + A)66) (~5 % at omega_e = 0.5 rad/s)."""
+        Minf = self.M + self.memory.A_inf
+        Cs = np.array(self.memory.C_speed, float)
+        Cs[[0, 2, 4], :] = 0.0
+        Cs[:, [0, 2, 4]] = 0.0
+        wc = 2 * math.pi / self.course_keeping_period
+        Cs[0, 0] += Minf[0, 0] * wc**2
+        Cs[4, 4] += Minf[4, 4] * wc**2
+        return self.C + Cs
+
     def _system_matrices(self):
         mem = self.memory
         Minf = self.M + mem.A_inf
@@ -197,17 +214,7 @@ class ShipMotionModel:
             V0 = -self.U * self.beta0
             Minf = Minf + V0 * dA
             Bd = Bd + V0 * dB
-        # Restoring: hydrostatics + the speed stiffness C_speed = -D of the heave-pitch block. Sway and yaw have no
-        # restoring; D of yaw (U^2 A22-type terms) is the destabilising Munk moment of a ship without rudder. The
-        # model describes the wave-induced motion about a mean course held by the inputs (autopilot), so sway and
-        # yaw get weak course-keeping springs of period `course_keeping_period` instead (docs/theory/timedomain.md).
-        Cs = np.array(mem.C_speed, float)
-        Cs[[0, 2, 4], :] = 0.0
-        Cs[:, [0, 2, 4]] = 0.0
-        wc = 2 * math.pi / self.course_keeping_period
-        Cs[0, 0] += Minf[0, 0] * wc**2
-        Cs[4, 4] += Minf[4, 4] * wc**2
-        Ctot = self.C + Cs
+        Ctot = self.restoring_matrix()
         Minv = np.linalg.inv(Minf)
         nm = mem.n_states
         n = 10 + nm
@@ -479,15 +486,19 @@ class MemoryModel:
         return self.Ar.shape[0]
 
     @classmethod
-    def from_tables(cls, tables, fn_index: int = 0, r2_target: float = 0.999):
-        """Fit the memory to the table's zero-drift A(omega), B(omega) on its encounter-frequency grid."""
+    def from_tables(cls, tables, fn_index: int = 0, r2_target: float = 0.99999, max_order: int = 20):
+        """Fit the memory to the table's zero-drift A(omega), B(omega) on its encounter-frequency grid.
+
+        Default accuracy R2 >= 0.99999 per coupling (order <= 20): the RAO of sway and yaw, whose impedance is small
+        at low encounter frequency (no restoring), needs the couplings to ~0.1 %; at R2 0.9995 the sway-yaw
+        coupling's 0.6 % error put the beam-sea yaw 18 % off at lambda/L 2.6 (docs/theory/timedomain.md section 4)."""
         from . import radiation_memory as rm
 
         w = tables.omega_grid
         A = tables.A_grid[fn_index]
         B = tables.B_grid[fn_index]
         est = rm.estimate_infinite_frequency(w, A, B, A_inf_hint=tables.A_inf[fn_index])
-        ss = rm.fit_state_space(w, A, B, est.A_inf, est.B_inf, D=est.D, r2_target=r2_target)
+        ss = rm.fit_state_space(w, A, B, est.A_inf, est.B_inf, D=est.D, r2_target=r2_target, max_order=max_order)
         return cls(A_inf=ss.A_inf, B_inf=ss.B_inf, C_speed=ss.C_speed, Ar=ss.Ar, Br=ss.Br, Cr=ss.Cr,
                    report=ss.table())
 

@@ -127,7 +127,7 @@ def test_regular_wave_with_drift_matches_the_frequency_domain(tables, chi_deg, l
 
 @pytest.fixture(scope="module")
 def fitted_memory(tables):
-    return MemoryModel.from_tables(tables, r2_target=0.9995)
+    return MemoryModel.from_tables(tables)
 
 
 @pytest.mark.parametrize("chi_deg,modes", [(0.0, (1, 3)), (90.0, (1, 2))])
@@ -188,7 +188,7 @@ def test_irregular_sea_statistics_match_the_spectral_prediction(dense_tables):
     from hydro.waves import IrregularSea
 
     t = dense_tables
-    mem = MemoryModel.from_tables(t, r2_target=0.9995)
+    mem = MemoryModel.from_tables(t)
     model = ShipMotionModel(t, mem, dt=0.1)
     sea = IrregularSea("jonswap", hs=3.0, tp=12.0, direction_deg=-90.0, n_frequencies=120, seed=7,
                        omega_range=(t.omega[0] * 1.001, t.omega[-1] * 0.999))
@@ -205,6 +205,45 @@ def test_irregular_sea_statistics_match_the_spectral_prediction(dense_tables):
     pred = np.sqrt(np.sum(0.5 * c.amplitude[:, None] ** 2 * np.abs(xi) ** 2, axis=0))
     for j in (1, 2):  # heave, roll
         assert abs(q[:, j].std() / pred[j] - 1) < 0.05, (j, q[:, j].std(), pred[j])
+
+
+def test_short_crested_sea_statistics_match_the_spectral_prediction(dense_tables):
+    """A 3-hour short-crested beam sea (JONSWAP Hs 3 m, Tp 12 s, cos-2s spreading s = 8 about 90 deg from port,
+    40 frequencies x 9 directions): the standard deviations of heave and roll equal
+    sqrt(sum a_k^2 |xi(omega_k, chi_k)|^2 / 2), the discrete form of the double integral of |RAO|^2 S(omega) D(mu),
+    with the tables' RAO (cubic in omega, linear in chi over the 15-deg grid) within 5 %. With forward speed the
+    oblique components meet the ship at other encounter frequencies, closer to the roll resonance: the predicted roll
+    is nearly twice the long-crested one, so the check sees the directions."""
+    from scipy.interpolate import CubicSpline
+
+    from hydro.waves import IrregularSea
+
+    t = dense_tables
+    model = ShipMotionModel(t, MemoryModel.from_tables(t), dt=0.1)
+    sea = IrregularSea("jonswap", hs=3.0, tp=12.0, direction_deg=-90.0, spreading_s=8.0, n_frequencies=40,
+                       n_directions=9, seed=11, omega_range=(t.omega[0] * 1.001, t.omega[-1] * 0.999))
+    model.set_sea_state_with_ramp(sea)
+    model.run(600)  # 60 s of transient
+    q = model.run(int(3 * 3600 / model.dt))["motions"]
+    c = sea.components
+    chi = np.degrees(-c.direction)  # chi = psi0 - mu with psi0 = 0
+    chi = (chi + 180.0) % 360.0 - 180.0
+    assert np.all((chi > 0) & (chi < 180))  # s = 8 about 90 deg: no mirrored directions needed
+    xi_w = CubicSpline(t.omega, t.xi1[0], axis=1)(c.omega)  # (n_chi, n_components, 5)
+    g = t.chi_deg
+    j = np.clip(np.searchsorted(g, chi) - 1, 0, g.size - 2)
+    f = ((chi - g[j]) / (g[j + 1] - g[j]))[:, None]
+    k = np.arange(c.omega.size)
+    xi = (1 - f) * xi_w[j, k] + f * xi_w[j + 1, k]
+    pred = np.sqrt(np.sum(0.5 * c.amplitude[:, None] ** 2 * np.abs(xi) ** 2, axis=0))
+    h90 = list(g).index(90.0)
+    xi_long = CubicSpline(t.omega, t.xi1[0, h90], axis=0)(c.omega)
+    pred_long = np.sqrt(np.sum(0.5 * c.amplitude[:, None] ** 2 * np.abs(xi_long) ** 2, axis=0))
+    assert pred[2] > 1.2 * pred_long[2]  # the spreading matters for roll
+    print("short-crested std/pred heave %.4f roll %.4f; roll pred/long-crested %.2f"
+          % (q[:, 1].std() / pred[1], q[:, 2].std() / pred[2], pred[2] / pred_long[2]))
+    for m in (1, 2):  # heave, roll
+        assert abs(q[:, m].std() / pred[m] - 1) < 0.05, (m, q[:, m].std(), pred[m])
 
 
 def test_block_run_equals_stepping(tables):
@@ -225,3 +264,47 @@ def test_block_run_equals_stepping(tables):
     r = b.run(2500, chunk=700)
     assert np.abs(qa - r["motions"]).max() < 1e-9 * np.abs(qa).max()
     assert abs(a.north - b.north) < 1e-9 and np.abs(a.state - b.state).max() < 1e-9 * np.abs(a.state).max()
+
+
+@pytest.mark.parametrize("beta", [0.0, -10.0])
+@pytest.mark.parametrize("chi_deg", [0.0, 90.0, 135.0])
+def test_fitted_memory_reproduces_every_dof_of_the_frequency_domain_solution(tables, fitted_memory, beta, chi_deg):
+    """Every DOF that the wave excites (amplitude >= 0.02 of the wave amplitude for sway and heave, of the wave slope
+    nu a for roll, pitch and yaw) at all 7 table frequencies (lambda/L 0.6-2.6), beta0 = 0 and -10 deg, chi = 0, 90,
+    135 deg: the steady-state time-domain response with the fitted memory (default R2 >= 0.99999) equals, within 1 %
+    of its amplitude, the frequency-domain solution with the table's A(omega_e), B(omega_e) at the true encounter
+    frequency, the drift's current correction and exciting force F1 + tau F_tau, and the model's own stiffness
+    (course-keeping springs in place of the Munk yaw moment, ShipMotionModel.restoring_matrix). A 200-s ramp keeps
+    the slow course-keeping mode (300 s) from being excited, which a 12-period fit window cannot separate.
+    Measured: at most 0.42 % (head-sea heave at lambda/L 0.8)."""
+    from scipy.interpolate import CubicSpline
+
+    t = tables
+    h = list(t.chi_deg).index(chi_deg)
+    Aspl = CubicSpline(t.omega_grid, t.A_grid[0], axis=0)
+    Bspl = CubicSpline(t.omega_grid, t.B_grid[0], axis=0)
+    U = t.speed[0]
+    V0 = -U * math.radians(beta)
+    xi_td, xi_fd = [], []
+    for li, w in enumerate(t.omega):
+        nu = w**2 / 9.81
+        we0 = t.omega_e0[0, h, li]
+        we = we0 + (-nu * math.sin(math.radians(chi_deg))) * V0
+        m = ShipMotionModel(t, fitted_memory, dt=0.05, beta0_deg=beta)
+        m.set_sea_state_with_ramp(RegularWave(1.0, 2 * math.pi / w, direction_deg=-chi_deg, t_ramp=200.0))
+        xi_td.append(_steady_amplitude(m, we, settle_periods=60))
+        dA, dB = m._current_matrices() if beta else (0.0, 0.0)
+        Z = (-we**2 * (t.M + Aspl(we) + V0 * dA) + 1j * we * (Bspl(we) + m.B_visc + V0 * dB)
+             + m.restoring_matrix() - fitted_memory.C_speed)  # the table's A(omega) holds the speed stiffness
+        xi_fd.append(np.linalg.solve(Z, t.F1[0, h, li] + V0 * we0 / 9.81 * t.F_tau[0, h, li]))
+    xi_td, xi_fd = np.array(xi_td), np.array(xi_fd)
+    nu = t.omega**2 / 9.81
+    scale = np.c_[np.ones_like(nu), np.ones_like(nu), nu, nu, nu]  # per unit wave amplitude / wave slope
+    checked = 0
+    for j in range(5):
+        amp = np.abs(xi_fd[:, j])
+        sig = amp / scale[:, j] >= 0.02
+        err = np.abs(xi_td[sig, j] - xi_fd[sig, j]) / amp[sig]
+        assert np.all(err < 0.01), (j, err)
+        checked += int(sig.sum())
+    assert checked >= (12 if chi_deg == 0 and beta == 0 else 20)
