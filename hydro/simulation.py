@@ -262,6 +262,14 @@ class ShipSimulation:
             self.model.set_sea_state_with_ramp(self._sea)
             self._fade_end = self._fade_after = None
 
+    def sea_energy_fraction(self) -> float:
+        """Energy of the present irregular sea's components over hs^2/16 (below 1 when the table's frequency range
+        cuts the spectrum); 1 for a regular wave or calm."""
+        sea = self._fade_after if self._fade_end is not None else self._sea
+        if isinstance(sea, W.IrregularSea):
+            return float(sea.energy_in_range / sea.energy_target)
+        return 1.0
+
     # ------------------------------------------------------------------ time
     def advance_to(self, t_end: float) -> ModelOutputs:
         t_end = _finite("time", t_end)
