@@ -443,14 +443,15 @@ def cmd_tables(args, out=None):
     return 0
 
 
-def _parse_waves(text, heading_deg, seed, omega_limits=None):
-    """'none' | 'regular:amp=A,period=T,dir=CHI' | 'jonswap:hs=H,tp=T,dir=CHI[,gamma=G][,s=S][,n=N]' |
-    'pm:hs=H,tp=T,dir=CHI[,s=S][,n=N]'; dir is the wave direction relative to the ship (0 head, 90 from port)."""
-    from . import waves as W
+def _parse_waves(text, heading_deg, seed):
+    """'none' | 'regular:amp=A,period=T,dir=CHI[,ramp=R]' | 'jonswap:hs=H,tp=T,dir=CHI[,gamma=G][,s=S][,n=N][,ramp=R]'
+    | 'pm:hs=H,tp=T,dir=CHI[,s=S][,n=N][,ramp=R]'; dir is the wave direction relative to the ship (0 head, 90 from
+    port). Returns (hydro.simulation wave spec or None, ramp duration [s])."""
+    from .simulation import IrregularSeaSpec, RegularWaveSpec, relative_wave_direction
 
     text = text.strip()
     if text == "none":
-        return None
+        return None, 0.0
     kind, _, rest = text.partition(":")
     opts = {}
     for part in filter(None, rest.split(",")):
@@ -461,41 +462,25 @@ def _parse_waves(text, heading_deg, seed, omega_limits=None):
             opts[k.strip()] = float(v)
         except ValueError:
             raise CliError(f"--waves: {k.strip()} must be a number, got {v!r}") from None
-    chi = opts.pop("dir", 0.0)
-    mu = heading_deg - chi  # compass direction the waves come from (NED, chi = psi0 - mu)
+    mu = relative_wave_direction(heading_deg, opts.pop("dir", 0.0))  # compass direction the waves come from
+    ramp = opts.pop("ramp", 30.0)
     try:
         if kind == "regular":
-            sea = W.RegularWave(opts.pop("amp"), opts.pop("period"), direction_deg=mu, t_ramp=opts.pop("ramp", 30.0))
+            spec = RegularWaveSpec(opts.pop("amp"), opts.pop("period"), direction_deg=mu)
         elif kind in ("jonswap", "pm"):
-            s_spread = opts.pop("s", None)
-            hs, tp = opts.pop("hs"), opts.pop("tp")
-            wp = 2 * math.pi / tp if tp > 0 else float("nan")
-            w_range = (0.5 * wp, 5.0 * wp)
-            if omega_limits is not None:  # the table's frequency range bounds the components
-                lo, hi = max(w_range[0], omega_limits[0] * 1.0001), min(w_range[1], omega_limits[1] * 0.9999)
-                if not lo < hi:
-                    raise CliError(f"--waves: the spectrum (Tp {tp:g} s) lies outside the table's frequencies "
-                                   f"{omega_limits[0]:.3f}-{omega_limits[1]:.3f} rad/s")
-                gamma = opts.get("gamma", 3.3) if kind == "jonswap" else 1.0
-                wf = np.linspace(*w_range, 4000)
-                S = W.jonswap(wf, hs, tp, gamma)
-                kept = np.trapezoid(S * ((wf >= lo) & (wf <= hi)), wf) / np.trapezoid(S, wf)
-                if kept < 0.999:
-                    print(f"hydro: warning: the table covers {omega_limits[0]:.3f}-{omega_limits[1]:.3f} rad/s; the sea "
-                          f"state keeps {100 * kept:.1f} % of its spectral energy (build the table with a wider "
-                          "--wavelength-ratio range to keep more)", file=sys.stderr)
-                w_range = (lo, hi)
-            sea = W.IrregularSea("jonswap" if kind == "jonswap" else "pm", hs=hs, tp=tp,
-                                 gamma=opts.pop("gamma", None) if kind == "jonswap" else None, direction_deg=mu,
-                                 spreading_s=s_spread, n_frequencies=int(opts.pop("n", 200)), seed=seed,
-                                 t_ramp=opts.pop("ramp", 30.0), omega_range=w_range)
+            n = opts.pop("n", 200.0)
+            if n != int(n) or n < 1:
+                raise CliError(f"--waves: n must be a positive integer, got {n:g}")
+            spec = IrregularSeaSpec(hs=opts.pop("hs"), tp=opts.pop("tp"), direction_deg=mu, spectrum=kind,
+                                    gamma=opts.pop("gamma", 3.3) if kind == "jonswap" else 1.0,
+                                    spreading_s=opts.pop("s", 0.0), n_frequencies=int(n), seed=int(seed))
         else:
             raise CliError(f"--waves: unknown kind {kind!r} (none, regular, jonswap, pm)")
     except KeyError as exc:
         raise CliError(f"--waves: missing {exc.args[0]!r} in {text!r}") from None
     if opts:
         raise CliError(f"--waves: unknown keys {sorted(opts)} in {text!r}")
-    return sea
+    return spec, ramp
 
 
 SIM_COLUMNS = ["t", "north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
@@ -504,19 +489,28 @@ SIM_COLUMNS = ["t", "north", "east", "down", "roll", "pitch", "yaw", "u", "v", "
 
 def cmd_simulate(args, out=None):
     """Time-domain simulation from a table file (Cummins equation with fluid memory); CSV of the outputs."""
-    from .tables import load_tables
-    from .timedomain import MemoryModel, ShipMotionModel
+    from .timedomain import InputError
 
     out = out or sys.stdout
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise CliError(f"--duration must be a positive number of seconds, got {args.duration}")
     if not (math.isfinite(args.dt) and 0 < args.dt <= 1.0):
         raise CliError(f"--dt must lie in (0, 1] s, got {args.dt}")
-    t = load_tables(args.tables)
+    from .simulation import ShipSimulation
+
     drift = float(args.drift_angle)
-    mem = MemoryModel.from_tables(t)
-    model = ShipMotionModel(t, mem, dt=args.dt, heading_deg=args.heading_deg, beta0_deg=drift)
-    sea = _parse_waves(args.waves, args.heading_deg, args.seed, omega_limits=(t.omega[0], t.omega[-1]))
+    spec, ramp = _parse_waves(args.waves, args.heading_deg, args.seed)
+    try:
+        sim = ShipSimulation.from_file(args.tables, dt=args.dt, heading_deg=args.heading_deg, beta0_deg=drift)
+        sim.set_waves(spec, ramp_s=ramp)
+    except InputError as exc:
+        raise CliError(str(exc)) from None
+    t = sim.tables
+    kept = sim.sea_energy_fraction()
+    if kept < 0.995:
+        print(f"hydro: warning: the table covers {t.omega[0]:.3f}-{t.omega[-1]:.3f} rad/s; the sea state keeps "
+              f"{100 * kept:.1f} % of its spectral energy (build the table with a wider --wavelength-ratio range to "
+              "keep more)", file=sys.stderr)
     n = int(round(args.duration / args.dt))
     rows = np.zeros((n + 1, len(SIM_COLUMNS)))
 
@@ -524,11 +518,10 @@ def cmd_simulate(args, out=None):
         return [o.t, o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r,
                 o.wave_elevation, o.motions[0], o.motions[1]]
 
-    model.set_sea_state_with_ramp(sea)
-    rows[0] = row(model.outputs())
+    rows[0] = row(sim.outputs())
     show = sys.stderr.isatty() or n > 20000
     for k in range(1, n + 1):
-        rows[k] = row(model.step())
+        rows[k] = row(sim.advance_to(k * args.dt))
         if show and k % max(1, n // 50) == 0:
             from .tables import _progress
 
