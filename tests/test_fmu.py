@@ -364,6 +364,19 @@ def test_bad_inputs_are_refused_with_a_logged_error_and_the_state_is_kept(table_
         h.close()
 
 
+def test_simulate_fmu_ends_at_the_last_good_step_on_a_bad_input(fmu_dir):
+    """fmpy.simulate_fmu treats the refused step as the end of the run (pythonfmu reports fmi2Terminated after a
+    discarded step); the reason reaches the host's logger when logging is on (pythonfmu 0.7 forwards messages only
+    then: loggingOn at fmi2Instantiate, fmpy's debug_logging)."""
+    messages = []
+    sig = np.array([(0.0, 0.0), (10.0, 0.0), (10.0, float("nan")), (20.0, float("nan"))],
+                   dtype=[("time", np.float64), ("drift_angle", np.float64)])
+    res = simulate_fmu(fmu_dir, stop_time=20.0, output_interval=0.05, input=sig, debug_logging=True,
+                       logger=lambda env, name, status, cat, msg: messages.append((status, msg.decode())))
+    assert res["time"][-1] == pytest.approx(10.0) and np.isfinite(result_matrix(res)).all()
+    assert any(s == fmi2Error and "drift_angle = nan must be finite" in m for s, m in messages), messages
+
+
 def test_wrong_communication_point_and_bad_parameter_are_refused(md, fmu_dir):
     h = Host(md, fmu_dir, "badtime")
     try:
