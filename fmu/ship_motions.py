@@ -144,6 +144,7 @@ class ShipMotions(Fmi2Slave):
             setattr(self, name, default)
         self._heading_set = False          # 'heading' follows heading0 until the host sets it
         self._error = None                 # a configuration error found at fmi2ExitInitializationMode
+        self._call_error = None            # a failed get/set call (wrong type or value reference) to report
         self._t_start = 0.0                # host time of the model's t = 0 (fmi2SetupExperiment)
         self._applied = None               # the last accepted (drift, heading, wave-input tuple)
         self._applied_spec = None
@@ -255,6 +256,64 @@ class ShipMotions(Fmi2Slave):
         self._applied_spec = spec
 
     # ------------------------------------------------------------------ FMI
+    # pythonfmu raises for a value reference of another type or an unknown one (-> fmi2Fatal, the slave's Python
+    # object dropped); here such a host error is logged and the next fmi2DoStep is refused once instead.
+    def _host_error(self, call, exc):
+        self._call_error = f"{call}: {type(exc).__name__}: {exc}"
+        self.log(f"{self.instance_name}: {self._call_error}", status=Fmi2Status.error)
+
+    def set_real(self, vrs, values):
+        try:
+            super().set_real(vrs, values)
+        except Exception as exc:
+            self._host_error("fmi2SetReal", exc)
+
+    def set_integer(self, vrs, values):
+        try:
+            super().set_integer(vrs, values)
+        except Exception as exc:
+            self._host_error("fmi2SetInteger", exc)
+
+    def set_boolean(self, vrs, values):
+        try:
+            super().set_boolean(vrs, values)
+        except Exception as exc:
+            self._host_error("fmi2SetBoolean", exc)
+
+    def set_string(self, vrs, values):
+        try:
+            super().set_string(vrs, values)
+        except Exception as exc:
+            self._host_error("fmi2SetString", exc)
+
+    def get_real(self, vrs):
+        try:
+            return super().get_real(vrs)
+        except Exception as exc:
+            self._host_error("fmi2GetReal", exc)
+            return [math.nan] * len(vrs)
+
+    def get_integer(self, vrs):
+        try:
+            return super().get_integer(vrs)
+        except Exception as exc:
+            self._host_error("fmi2GetInteger", exc)
+            return [0] * len(vrs)
+
+    def get_boolean(self, vrs):
+        try:
+            return super().get_boolean(vrs)
+        except Exception as exc:
+            self._host_error("fmi2GetBoolean", exc)
+            return [False] * len(vrs)
+
+    def get_string(self, vrs):
+        try:
+            return super().get_string(vrs)
+        except Exception as exc:
+            self._host_error("fmi2GetString", exc)
+            return [""] * len(vrs)
+
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         try:
             self._t_start = float(start_time)
@@ -287,6 +346,9 @@ class ShipMotions(Fmi2Slave):
         try:
             if self._error is not None:
                 return self._refuse(f"cannot step: {self._error}")
+            if self._call_error is not None:
+                msg, self._call_error = self._call_error, None
+                return self._refuse(f"step at t = {current_time} refused after a failed call, state unchanged: {msg}")
             sim = self._sim
             t = float(current_time) - self._t_start
             h = float(step_size)

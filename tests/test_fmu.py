@@ -377,10 +377,19 @@ def test_simulate_fmu_ends_at_the_last_good_step_on_a_bad_input(fmu_dir):
     assert any(s == fmi2Error and "drift_angle = nan must be finite" in m for s, m in messages), messages
 
 
-def test_wrong_communication_point_and_bad_parameter_are_refused(md, fmu_dir):
+def test_wrong_communication_point_bad_call_and_bad_parameter_are_refused(md, fmu_dir):
     h = Host(md, fmu_dir, "badtime")
     try:
         h.init()
+        h.step(0.05)
+        # a host error: setReal on an Integer variable and getReal of an unknown value reference (pythonfmu alone
+        # would answer fmi2Fatal and drop the instance): logged, the next step refused once, the instance lives on
+        h.fmu.setReal([h.vr["wave_mode"]], [2.0])
+        assert np.isnan(h.fmu.getReal([10_000])[0])
+        with pytest.raises(FMICallException) as exc:
+            h.step(0.05)
+        assert exc.value.status == fmi2Discard and "failed call" in h.messages[-1][2]
+        assert "fmi2GetReal" in h.messages[-1][2]
         h.step(0.05)
         with pytest.raises(FMICallException) as exc:
             h.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.05)
