@@ -75,6 +75,26 @@ class ModelOutputs:
     motions: np.ndarray = field(default_factory=lambda: np.zeros(5))
 
 
+def _phasor_powers(z: np.ndarray, m: int) -> np.ndarray:
+    """z^n for n = 1..m, shape (m, z.size): with K = ceil(sqrt(m)), z^(Kq + r) = (z^K)^q z^r from two cumulative
+    products of ~sqrt(m) rows each and one broadcast product (rounding ~2 sqrt(m) eps; a cumulative product along
+    all m rows costs m strided passes)."""
+    K = max(1, math.isqrt(m - 1) + 1) if m > 1 else 1
+    B = np.empty((K, z.size), complex)
+    B[0] = 1.0
+    if K > 1:
+        B[1:] = z
+        np.cumprod(B[1:], axis=0, out=B[1:])          # z^r, r = 0..K-1
+    nq = -(-(m + 1) // K)
+    A = np.empty((nq, z.size), complex)
+    A[0] = 1.0
+    if nq > 1:
+        A[1:] = B[-1] * z                              # z^K
+        np.cumprod(A[1:], axis=0, out=A[1:])          # z^(K q)
+    P = (A[:, None, :] * B[None, :, :]).reshape(nq * K, z.size)
+    return P[1:m + 1]
+
+
 class _Excitation:
     """Exciting-force coefficients of a set of wave components, interpolated from the tables.
 
@@ -410,12 +430,9 @@ class ShipMotionModel:
             k = np.arange(1, m + 1)
             t = self.t + k * self.dt
             if c is not None:
-                # e^{i theta_k(n)} by the recurrence e^{i theta(n)} = e^{i theta(n-1)} e^{i dtheta} (a cumulative
-                # product along the chunk: rounding grows like m eps, ~1e-12 at m = 4096), restarted exactly from
-                # the phase at every chunk
-                R = np.empty((m, dth.size), complex)
-                R[:] = np.exp(1j * dth)
-                np.cumprod(R, axis=0, out=R)
+                # e^{i theta_k(n)} = e^{i theta_k(0)} (e^{i dtheta_k})^n, the powers n = 1..m from two short
+                # tables (_phasor_powers), restarted exactly from the phase at every chunk
+                R = _phasor_powers(np.exp(1j * dth), m)
                 R *= np.exp(1j * self._phase)[None, :] * self._amplitudes(t)
                 F = np.real(R @ Fk)
                 elev = R.real.sum(axis=1)
