@@ -10,6 +10,8 @@
    model's own factor (ShipSimulation.advance_to on the same grid, no ROS) for comparison.
 
 Run: .venv/bin/python bench/bench_ros2.py [--tables out/s175_fn015.npz] [--seconds 20] [--ftrt-duration 600]
+     [--fifo 10] (also the real-time case with the node under SCHED_FIFO: what the timer can do when the other
+     processes of a loaded machine cannot preempt it)
 """
 
 import argparse
@@ -30,9 +32,9 @@ import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
-from std_msgs.msg import String
 
-from ros2_node.node import EVENTS_QOS, run_demo
+from ros2_node.mcap_log import read_log
+from ros2_node.node import run_demo
 
 DOMAIN = 69
 
@@ -42,10 +44,11 @@ def _pct(a):
     return f"p50 {np.percentile(a, 50):.3f}  p99 {np.percentile(a, 99):.3f}  max {a.max():.3f} ms (n = {a.size})"
 
 
-def realtime(tables, seconds, rate=100.0):
+def realtime(tables, seconds, rate=100.0, fifo=0):
     tmp = tempfile.mkdtemp()
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN))
-    args = [os.path.join(os.path.dirname(sys.executable), "ship-motion-node"), "--ros-args",
+    prefix = ["chrt", "-f", str(fifo)] if fifo else []
+    args = [*prefix, os.path.join(os.path.dirname(sys.executable), "ship-motion-node"), "--ros-args",
             "-p", f"tables:={tables}", "-p", f"rate_hz:={rate}", "-p", "waves.kind:=jonswap", "-p", "waves.hs:=3.0",
             "-p", "waves.tp:=10.0", "-p", "waves.direction_deg:=270.0", "-p", "drift_deg:=-5.0",
             "-p", f"mcap_path:={os.path.join(tmp, 'bench.mcap')}"]
@@ -53,11 +56,10 @@ def realtime(tables, seconds, rate=100.0):
     ctx = Context()
     rclpy.init(context=ctx, domain_id=DOMAIN)
     node = rclpy.create_node("bench_listener", context=ctx)
-    rx, events = [], []
+    rx = []
     node.create_subscription(Odometry, "/ship_motion/odom",
                              lambda m: rx.append((time.time_ns(), m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)),
                              100)
-    node.create_subscription(String, "/ship_motion/events", lambda m: events.append(json.loads(m.data)), EVENTS_QOS)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     th = threading.Thread(target=ex.spin, daemon=True)
@@ -74,26 +76,26 @@ def realtime(tables, seconds, rate=100.0):
         sample = rx[n0:]
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=20)
-        t_end = time.monotonic() + 5
-        while not any(e["event"] == "stop" for e in events) and time.monotonic() < t_end:
-            time.sleep(0.05)
     finally:
         if proc.poll() is None:
             proc.kill()
         ex.shutdown(timeout_sec=1)
         node.destroy_node()
         rclpy.shutdown(context=ctx)
+        th.join(timeout=2)
     recv = np.array([r for r, _ in sample], dtype=np.int64)
     stamps = np.array([s for _, s in sample], dtype=np.int64)
     period_ms = 1e3 / rate
     jitter = np.abs(np.diff(recv) * 1e-6 - period_ms)
     latency = (recv - stamps) * 1e-6
-    print(f"real time {rate:g} Hz, {seconds:g} s, subscriber in another process:")
+    print(f"real time {rate:g} Hz, {seconds:g} s, subscriber in another process"
+          f"{f' (node under chrt -f {fifo})' if fifo else ''}:")
     print(f"  rate by receive times {(len(recv) - 1) / ((recv[-1] - recv[0]) * 1e-9):.3f} Hz, "
           f"stamps {(len(stamps) - 1) / ((stamps[-1] - stamps[0]) * 1e-9):.3f} Hz")
     print(f"  interval jitter |dt_rx - {period_ms:g} ms|: {_pct(jitter)}")
     print(f"  latency receive - stamp:         {_pct(latency)}")
-    stop = next((e for e in events if e["event"] == "stop"), None)
+    log = read_log(os.path.join(tmp, "bench.mcap"), topics=["/ship_motion/events"])
+    stop = next((e for e in (json.loads(m.decoded.data) for m in log.messages) if e["event"] == "stop"), None)
     if stop and stop.get("timer_lateness_ms"):
         tl = stop["timer_lateness_ms"]
         print(f"  node's timer lateness (own):     p50 {tl['p50']:.3f}  p99 {tl['p99']:.3f}  max {tl['max']:.3f} ms "
@@ -131,12 +133,19 @@ def main():
     ap.add_argument("--tables", default=os.path.join(os.path.dirname(__file__), "..", "out", "s175_fn015.npz"))
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--ftrt-duration", type=float, default=600.0)
+    ap.add_argument("--fifo", type=int, default=0, metavar="PRIO",
+                    help="also run the real-time case with the node under SCHED_FIFO priority PRIO (chrt -f; needs "
+                         "CAP_SYS_NICE)")
+    ap.add_argument("--skip-ftrt", action="store_true")
     args = ap.parse_args()
     tables = os.path.abspath(args.tables)
     if not os.path.isfile(tables):
         raise SystemExit(f"{tables}: no such table file (run `hydro demo` or pass --tables)")
     realtime(tables, args.seconds)
-    ftrt(tables, args.ftrt_duration)
+    if args.fifo:
+        realtime(tables, args.seconds, fifo=args.fifo)
+    if not args.skip_ftrt:
+        ftrt(tables, args.ftrt_duration)
 
 
 if __name__ == "__main__":
