@@ -169,9 +169,7 @@ class ShipMotionNode(Node):
                                                 beta0_deg=p["drift_deg"])
             self.waves, self.ramp_s = self._wave_spec(p), p["waves.ramp_s"]
             self.sim.set_waves(self.waves, ramp_s=self.ramp_s)
-        except (InputError, OSError) as exc:   # TableError is an InputError/ValueError or OSError
-            raise NodeConfigError(str(exc)) from None
-        except ValueError as exc:
+        except (ValueError, OSError) as exc:   # InputError and hydro.tables.TableError are ValueErrors
             raise NodeConfigError(str(exc)) from None
         self.speed = float(self.sim.tables.speed[self.sim.fn_index])
         self.heading_deg, self.drift_deg, self.yaw_rate = p["heading_deg"], p["drift_deg"], 0.0
@@ -245,7 +243,8 @@ class ShipMotionNode(Node):
             if any(n.startswith("waves.") for n in names):
                 spec = self._wave_spec(new)
                 self.sim.check_waves(spec)
-                pending["waves"] = (spec, float(new["waves.ramp_s"]))
+                if spec != self._pending.get("waves", (self.waves,))[0]:  # (a new ramp_s alone: for the next)
+                    pending["waves"] = (spec, float(new["waves.ramp_s"]))
             if "drift_deg" in names:
                 self._check_drift(new["drift_deg"])
                 pending["drift"] = float(new["drift_deg"])

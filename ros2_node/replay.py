@@ -21,11 +21,17 @@ from .msgdefs import message_class
 __all__ = ["read_log", "replay", "main", "LogError", "LogContents"]
 
 
+def _events_qos():
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
 def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0, node=None,
            log: LogContents | None = None) -> dict:
     """Republish the messages of an MCAP log with their original spacing divided by rate. topics: only these
     (default: all). wait_subscribers: wait up to that many seconds for a subscriber on any of the replayed topics
-    before the first message (discovery takes up to ~3 s). node: an rclpy node to publish from (default: a node
+    before the first message (discovery takes up to ~3 s), then 0.5 s more for the match to complete. node: an rclpy node to publish from (default: a node
     'ship_motion_replay' in the default context, rclpy initialised if needed). Returns counts, the logged and the
     replayed span [s] and the largest lateness of a publication [s]."""
     import rclpy
@@ -54,12 +60,15 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
                 cls = message_class(tname)
             except ImportError as exc:
                 raise LogError(f"topic {topic}: {exc}") from None
-            qos = 1000 if topic.endswith("/events") else 10
+            # events as the node (transient local); deep histories: a slow subscriber must not lose replayed data
+            qos = _events_qos() if topic.endswith("/events") else 1000
             pubs[topic] = node.create_publisher(cls, topic, qos)
         if wait_subscribers > 0:
             t_end = time.monotonic() + wait_subscribers
             while time.monotonic() < t_end and not any(p.get_subscription_count() for p in pubs.values()):
                 time.sleep(0.02)
+            if any(p.get_subscription_count() for p in pubs.values()):
+                time.sleep(0.5)  # the subscriber's side of the match completes a little later
         counts = {t: 0 for t in pubs}
         late = 0.0
         if msgs:

@@ -79,7 +79,7 @@ class Listener:
         self.lock = threading.Lock()
         self.odom, self.events = [], []
         if "odom" in topics:
-            self.node.create_subscription(Odometry, "/ship_motion/odom", self._on_odom, 200)
+            self.node.create_subscription(Odometry, "/ship_motion/odom", self._on_odom, 1000)
             self.node.create_subscription(PoseStamped, "/ship_motion/pose", lambda m: None, 200)
             self.node.create_subscription(PointStamped, "/ship_motion/wave_elevation", lambda m: None, 200)
         if "events" in topics:
@@ -106,7 +106,7 @@ class Listener:
                 if cond():
                     return
             time.sleep(0.02)
-        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        raise AssertionError(f"timed out after {timeout} s waiting for {what() if callable(what) else what}")
 
     def call(self, srv_type, name, params, timeout=10.0):
         cli = self.node.create_client(srv_type, name)
@@ -348,7 +348,8 @@ def test_replay_reproduces_the_timing(scenario, tmp_path):
         proc = subprocess.run([REPLAY, scenario["mcap"], "--rate", "2.0", "--topics", "/ship_motion/odom",
                                "--wait-subscribers", "10"], env=_env(63), capture_output=True, text=True, timeout=60)
         assert proc.returncode == 0, proc.stderr
-        lis.wait_for(lambda: len(lis.odom) >= len(odom), 5.0, "all replayed messages")
+        lis.wait_for(lambda: len(lis.odom) >= len(odom), 10.0,
+                     lambda: f"all {len(odom)} replayed messages (got {len(lis.odom)})")
     finally:
         lis.close()
     assert len(lis.odom) == len(odom)
