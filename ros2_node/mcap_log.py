@@ -190,7 +190,7 @@ def read_log(path: str, topics=None, decode: bool = True) -> LogContents:
             footer_seen = True
         except LogError:
             raise
-        except Exception as exc:  # noqa: BLE001 - a cut-off record, chunk or CRC: keep what was read
+        except Exception as exc:  # a cut-off record or chunk, a bad CRC: keep what was read
             if not out.messages and not channels:
                 raise LogError(f"MCAP log {path!r} is not a readable MCAP file: {exc}") from None
             out.truncated = True
