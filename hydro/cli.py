@@ -149,8 +149,10 @@ def _ursell_reference(kr):
 def cmd_demo(args, out=None):
     """The main job (grows with the project): the semicircle verification table and plot against Ursell's
     solution, the paper's Figs. 2-3 (semicircle with lateral drift), the S-175 RAOs at Fn = 0.15 in head and
-    beam waves (CSV and plot), the S-175 drift table (.npz), the paper's Figs. 6-15, and a 10-minute irregular
-    beam-sea simulation of the S-175 drifting at beta0 = -5 deg (time-domain model, CSV and plot)."""
+    beam waves (CSV and plot), the S-175 drift table (.npz), the paper's Figs. 6-15, a 10-minute irregular
+    beam-sea simulation of the S-175 drifting at beta0 = -5 deg (time-domain model, CSV and plot), the same run
+    through the FMU in fmpy (CSV and plot) and through the ROS 2 node faster than real time (MCAP log), and the log
+    read back and replayed."""
     from .geometry import semicircle
 
     out = out or sys.stdout
@@ -208,6 +210,29 @@ def cmd_demo(args, out=None):
                                   plot=os.path.join(args.out, "s175_simulation.png"))
     cmd_simulate(sim_args, out)
     out.write(f"wrote {sim_args.plot}\n")
+    # the same sea state through the FMU (fmpy) and through the ROS 2 node (faster than real time, MCAP log),
+    # and the log read back and replayed
+    from fmu.demo import run_demo as fmu_demo
+
+    fs = fmu_demo(tab_path, args.out)
+    for key in ("fmu", "csv", "png"):
+        out.write(f"wrote {fs[key]}\n")
+    out.write(f"FMU via fmpy: {fs['real_time_factor']:.0f}x real time, largest difference from the native model "
+              f"{fs['max_rel_diff_vs_native']:.1e} (relative); heave std {fs['heave_std_m']:.3f} m, roll std "
+              f"{fs['roll_std_deg']:.2f} deg\n")
+    from ros2_node.node import run_demo as node_demo
+    from ros2_node.replay import read_log, replay
+
+    mcap_path = os.path.join(args.out, "s175_node_run.mcap")
+    ns = node_demo(tab_path, mcap_path, duration_s=600.0)
+    out.write(f"wrote {ns['mcap_path']} ({ns['messages']} messages, node {ns['realtime_factor']:.0f}x real time)\n")
+    log = read_log(ns["mcap_path"])
+    bad = [m for m in log.messages if m.decoded is None]
+    out.write(f"read back {len(log.messages)} messages on {len(log.topics)} topics "
+              f"({', '.join(f'{k} {v}' for k, v in sorted(log.counts.items()))}); undecodable: {len(bad)}\n")
+    rs = replay(ns["mcap_path"], rate=100.0, log=read_log(ns["mcap_path"], decode=False))
+    out.write(f"replayed {rs['messages']} messages at 100x: logged span {rs['log_span_s']:.1f} s, replayed in "
+              f"{rs['replay_span_s']:.2f} s\n")
     out.write(f"S-175 Fn 0.15: head-sea heave peak {head[:, cols.index('heave_amp')].max():.3f} at lambda/L "
               f"{head[np.argmax(head[:, cols.index('heave_amp')]), 1]:.2f}; pitch max "
               f"{head[:, cols.index('pitch_amp')].max():.3f}; beam-sea roll max "
