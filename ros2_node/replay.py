@@ -12,6 +12,7 @@ Function API: `read_log(path)` (ros2_node.mcap_log) and `replay(path, rate, topi
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 
@@ -28,12 +29,15 @@ def _events_qos():
 
 
 def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0, node=None,
-           log: LogContents | None = None) -> dict:
-    """Republish the messages of an MCAP log with their original spacing divided by rate. topics: only these
-    (default: all). wait_subscribers: wait up to that many seconds for a subscriber on any of the replayed topics
-    before the first message (discovery takes up to ~3 s), then 0.5 s more for the match to complete. node: an rclpy node to publish from (default: a node
-    'ship_motion_replay' in the default context, rclpy initialised if needed). Returns counts, the logged and the
-    replayed span [s] and the largest lateness of a publication [s]."""
+           log: LogContents | None = None, localhost_only: bool = True) -> dict:
+    """Republish the messages of an MCAP log with their original spacing divided by rate.
+
+    topics: only these (default: all). wait_subscribers: wait up to that many seconds for a subscriber on any of
+    the replayed topics before the first message (discovery takes up to ~3 s), then 0.5 s more for the match to
+    complete. node: an rclpy node to publish from (default: a node 'ship_motion_replay' in the default context,
+    rclpy initialised if needed, then with discovery on this machine only unless localhost_only is False or
+    ROS_AUTOMATIC_DISCOVERY_RANGE is set). log: the read_log of path, if already read. Returns counts, the logged
+    and the replayed span [s] and the largest lateness of a publication [s]."""
     import rclpy
 
     if not rate > 0:
@@ -47,7 +51,15 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
     own_init = own_node = False
     if node is None:
         if not rclpy.ok():
-            rclpy.init()
+            key = "ROS_AUTOMATIC_DISCOVERY_RANGE"  # read by the middleware at init
+            saved = os.environ.get(key)
+            if localhost_only and saved is None:
+                os.environ[key] = "LOCALHOST"
+            try:
+                rclpy.init()
+            finally:
+                if saved is None:
+                    os.environ.pop(key, None)
             own_init = True
         node = rclpy.create_node("ship_motion_replay")
         own_node = True
