@@ -86,18 +86,15 @@ def test_beam_waves_trends_with_drift_angle(sk, dm, lam):
         assert np.ptp(amps[:, 4]) < 0.1 * amps[:, 4].mean()
 
 
-def test_o_tau_equals_derivative_of_the_exact_frequency_shift(sk, dm):
-    """The nu0 (encounter-frequency) part of H_tau equals the derivative of the zero-drift impedance along
-    omega_e = omega_e0 + nu0 V0, by central differences of the zero-drift strip model (checks the derivative
-    algebra dZ/domega, including the body-mass term)."""
+def check_frequency_part_of_h_tau(sk, dm, w, nu0, rtol=2e-3):
+    """The nu0 part of H_tau, H(nu0) - H(0), against (g/omega_e0) nu0 dZ/domega by central differences of the
+    zero-drift impedance Z(omega) = -omega^2 (M + A) + i omega B of the strip model (signed omega: A, B at |omega|).
+    Returns H(0) (the current part)."""
     from hydro.motions import mass_matrix
     from hydro.strip import StripModel
 
-    w = np.array([0.55, 0.8, 1.05])
-    nu0 = np.full(3, -0.02)
     _, _, H = dm.radiation(w, nu0)
-    _, _, H0 = dm.radiation(w, np.zeros(3))
-    freq_part = H - H0
+    _, _, H0 = dm.radiation(w, np.zeros(w.size))
     m = StripModel(sk.database, sk.U)
     M = mass_matrix(sk.body)
     h = 1e-4
@@ -108,7 +105,15 @@ def test_o_tau_equals_derivative_of_the_exact_frequency_shift(sk, dm):
 
     dZ = (Z(w + h) - Z(w - h)) / (2 * h)
     expected = (sk.ship.g / w)[:, None, None] * nu0[:, None, None] * dZ
-    assert np.abs(freq_part - expected).max() < 2e-3 * np.abs(expected).max()
+    assert np.abs((H - H0) - expected).max() < rtol * np.abs(expected).max()
+    return H0
+
+
+def test_o_tau_equals_derivative_of_the_exact_frequency_shift(sk, dm):
+    """The nu0 (encounter-frequency) part of H_tau equals the derivative of the zero-drift impedance along
+    omega_e = omega_e0 + nu0 V0, by central differences of the zero-drift strip model (checks the derivative
+    algebra dZ/domega, including the body-mass term)."""
+    check_frequency_part_of_h_tau(sk, dm, np.array([0.55, 0.8, 1.05]), np.full(3, -0.02))
 
 
 def test_tables_round_trip_and_refuse_corrupt_files(sk, tmp_path):

@@ -82,23 +82,10 @@ def test_o_tau_frequency_part_is_the_derivative_of_the_signed_frequency_impedanc
     """For omega_e0 < 0 the nu0 part of H_tau is (g/omega_e0) nu0 dZ/domega at the signed frequency, with
     Z(omega) = -omega^2 (M + A(|omega|)) + i omega B(|omega|) (a real system: Z(-w) = conj Z(w)), by central
     differences - a check of the -conj rule of the O(tau) terms."""
-    from hydro.motions import mass_matrix
+    from test_drift_strip import check_frequency_part_of_h_tau
 
     w = -np.array([0.45, 0.7, 1.0])
-    nu0 = np.full(3, -0.02)
-    _, _, H = dm.radiation(w, nu0)
-    _, _, H0 = dm.radiation(w, np.zeros(3))
-    m = StripModel(sk.database, sk.U)
-    M = mass_matrix(sk.body)
-    h = 1e-4
-
-    def Z(ww):
-        A, B = m.radiation(ww)
-        return -(ww[:, None, None] ** 2) * (M[None] + A) + 1j * ww[:, None, None] * B
-
-    dZ = (Z(w + h) - Z(w - h)) / (2 * h)
-    expected = (sk.ship.g / w)[:, None, None] * nu0[:, None, None] * dZ
-    assert np.abs((H - H0) - expected).max() < 2e-3 * np.abs(expected).max()
+    H0 = check_frequency_part_of_h_tau(sk, dm, w, np.full(3, -0.02))
     # the current part follows -conj as well: (g/omega_e0) dZ/dV0 with dZ/dV0(-w) = conj dZ/dV0(w)
     _, _, Hp = dm.radiation(-w, np.zeros(3))
     assert np.allclose(H0, -np.conj(Hp))
