@@ -6,3 +6,24 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
+
+import math
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="session")
+def small_table_path(tmp_path_factory):
+    """One small S-175 table (Fn 0.15, lambda/L 0.4-3.0 at 9 frequencies, 13 headings, critical roll damping) for
+    the adapter tests (simulation API, FMU, ROS node): built once per test session (~5 s)."""
+    from hydro.hull import load_ship
+    from hydro.tables import build_tables, save_tables
+
+    ship = load_ship("s175")
+    lam = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
+    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
+    t = build_tables(ship, [0.15], omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical", progress=None)
+    p = tmp_path_factory.mktemp("small_table") / "s175_small.npz"
+    save_tables(t, str(p))
+    return str(p)

@@ -19,9 +19,8 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error)
 
-from hydro.hull import load_ship  # noqa: E402
 from hydro.simulation import IrregularSeaSpec, RegularWaveSpec, ShipSimulation  # noqa: E402
-from hydro.tables import TableError, build_tables, save_tables  # noqa: E402
+from hydro.tables import TableError  # noqa: E402
 
 OUTPUTS = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r", "wave_elevation"]
 REAL_INPUTS = ["drift_angle", "heading", "wave_amplitude", "wave_period", "wave_direction", "wave_hs", "wave_tp",
@@ -30,14 +29,8 @@ RAMP = 30.0  # the FMU's default wave_ramp_time
 
 
 @pytest.fixture(scope="session")
-def table_path(tmp_path_factory):
-    ship = load_ship("s175")
-    lam = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
-    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
-    t = build_tables(ship, [0.15], omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical", progress=None)
-    p = tmp_path_factory.mktemp("fmu_tables") / "s175_small.npz"
-    save_tables(t, str(p))
-    return str(p)
+def table_path(small_table_path):
+    return small_table_path
 
 
 @pytest.fixture(scope="session")

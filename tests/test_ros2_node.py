@@ -31,9 +31,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from hydro.frames import ned_to_enu
-from hydro.hull import load_ship
 from hydro.simulation import ShipSimulation
-from hydro.tables import build_tables, save_tables
 from ros2_node.mcap_log import read_log
 from ros2_node.node import EVENTS_QOS, run_demo, spec_from_json
 
@@ -44,15 +42,9 @@ TOL = 1e-9
 RATE = 50.0
 
 
-@pytest.fixture(scope="module")
-def tables_path(tmp_path_factory):
-    ship = load_ship("s175")
-    lam = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
-    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
-    t = build_tables(ship, [0.15], omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical", progress=None)
-    p = tmp_path_factory.mktemp("ros2") / "s175_small.npz"
-    save_tables(t, str(p))
-    return str(p)
+@pytest.fixture(scope="session")
+def tables_path(small_table_path):
+    return small_table_path
 
 
 def _env(domain):

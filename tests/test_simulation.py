@@ -6,21 +6,14 @@ import math
 import numpy as np
 import pytest
 
-from hydro.hull import load_ship
 from hydro.simulation import (InputError, IrregularSeaSpec, RegularWaveSpec, ShipSimulation, load_model_data,
                               relative_wave_direction)
-from hydro.tables import TableError, build_tables, save_tables
+from hydro.tables import TableError
 
 
-@pytest.fixture(scope="module")
-def table_path(tmp_path_factory):
-    ship = load_ship("s175")
-    lam = np.array([0.4, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2, 3.0])
-    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
-    p = tmp_path_factory.mktemp("sim") / "t.npz"
-    save_tables(build_tables(ship, [0.15], omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical",
-                             progress=None), str(p))
-    return str(p)
+@pytest.fixture(scope="session")
+def table_path(small_table_path):
+    return small_table_path
 
 
 SEA = IrregularSeaSpec(hs=2.5, tp=11.0, direction_deg=270.0, spreading_s=6.0, n_frequencies=20, n_directions=5,
