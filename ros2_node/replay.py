@@ -97,6 +97,12 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
                 pubs[m.topic].publish(m.data)
                 counts[m.topic] += 1
             replayed = time.perf_counter() - wall0
+            # reliable delivery of the last messages before the publishers go away (a replay process that exits
+            # at once lost its last message now and then)
+            from rclpy.duration import Duration
+
+            for pub in pubs.values():
+                pub.wait_for_all_acked(Duration(seconds=5.0))
         else:
             replayed = 0.0
         span = (msgs[-1].log_time - msgs[0].log_time) * 1e-9 if msgs else 0.0

@@ -340,8 +340,12 @@ def test_replay_reproduces_the_timing(scenario, tmp_path):
         proc = subprocess.run([REPLAY, scenario["mcap"], "--rate", "2.0", "--topics", "/ship_motion/odom",
                                "--wait-subscribers", "10"], env=_env(63), capture_output=True, text=True, timeout=60)
         assert proc.returncode == 0, proc.stderr
-        lis.wait_for(lambda: len(lis.odom) >= len(odom), 10.0,
-                     lambda: f"all {len(odom)} replayed messages (got {len(lis.odom)})")
+        def missing():
+            got = {_stamp_ns(m.header) for _, m in lis.odom}
+            lost = [k for k, m in enumerate(odom) if m.log_time not in got]
+            return f"all {len(odom)} replayed messages (got {len(lis.odom)}; missing indices {lost[:5]})"
+
+        lis.wait_for(lambda: len(lis.odom) >= len(odom), 10.0, missing)
     finally:
         lis.close()
     assert len(lis.odom) == len(odom)
