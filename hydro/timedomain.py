@@ -1,7 +1,8 @@
 """Time-domain ship motion model: the Cummins equation with a state-space fluid memory, excited by regular or
 irregular waves through the frequency-domain tables, with drift angle, heading and sea state as inputs.
 
-    (M + A_inf) qdd + (B_inf + B_visc) qd + mu + C q = F_exc(t),     mu = C_r z,   zd = A_r z + B_r qd,
+    (M + A_inf + V0 dA) qdd + (B_inf + B_visc + V0 dB) qd + mu + C_model q = F_exc(t),
+    mu = C_r z,   zd = A_r z + B_r qd,
 
 q = (sway, heave, roll, pitch, yaw) of the wave-induced motion about the mean course (ship axes of the tables:
 x forward, y starboard, z down, origin on the waterline at the LCB). The memory (A_r, B_r, C_r) comes from
@@ -9,8 +10,11 @@ hydro.radiation_memory fitted to the table's zero-drift A(omega), B(omega) on th
 The excitation of every wave component k (amplitude a_k, frequency omega_k, direction relative to the ship chi_k,
 phase eps_k) is Re[a_k F(omega_k, chi_k; beta0) e^{i(omega_e,k t + eps_k)}] with F = F1 + tau F_tau from the tables
 and the true encounter frequency omega_e = omega + nu U cos chi + nu0 V0 (nu0 = -nu sin chi, V0 = -U beta0): the
-drift acts through the tau-linear exciting force and the Doppler shift of the encounter frequency. (The lateral-
-current change of the radiation impedance is not in the memory model yet: docs/theory/timedomain.md.)
+drift acts through the tau-linear exciting force, the Doppler shift of the encounter frequency (to which the memory
+responds) and the lateral-current change of the radiation impedance, dA, dB per unit V0, taken at the sea state's
+mean encounter frequency. C_model = hydrostatics + the heave-pitch speed stiffness + course-keeping springs in sway
+and yaw (restoring_matrix; docs/theory/timedomain.md section 1). Negative encounter frequencies (following waves
+overtaken by the ship) need nothing special: the phase runs backwards.
 
 The linear part is integrated exactly: the state s = (q, qd, z) obeys sd = Ac s + Bc F(t); with F linear between
 steps (first-order hold) the step is s_{n+1} = Phi s_n + G0 F_n + G1 F_{n+1}, Phi = e^{Ac dt} (computed once per
