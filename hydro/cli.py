@@ -512,6 +512,32 @@ SIM_COLUMNS = ["t", "north", "east", "down", "roll", "pitch", "yaw", "u", "v", "
                "wave_elevation", "sway", "heave"]
 
 
+def cmd_memory(args, out=None):
+    """The fluid-memory fit of a table file: the infinite-frequency estimate (Ogilvie fit of A_inf, B_inf, D) and,
+    per significant coupling, the order of its state-space model and its fit quality (R2 of the real and imaginary
+    parts of K^(omega) and of K(t)), with passivity of the diagonal couplings."""
+    from . import radiation_memory as rm
+    from .tables import load_tables
+
+    out = out or sys.stdout
+    if not 0 < args.r2 < 1:
+        raise CliError(f"--r2 must lie in (0, 1), got {args.r2}")
+    t = load_tables(args.tables)
+    if not 0 <= args.fn_index < t.fn.size:
+        raise CliError(f"--fn-index {args.fn_index} outside the table's {t.fn.size} Froude number(s)")
+    w, A, B = t.omega_grid, t.A_grid[args.fn_index], t.B_grid[args.fn_index]
+    est = rm.estimate_infinite_frequency(w, A, B, A_inf_hint=t.A_inf[args.fn_index])
+    ss = rm.fit_state_space(w, A, B, est.A_inf, est.B_inf, D=est.D, r2_target=args.r2, max_order=args.max_order)
+    out.write(f"{t.metadata['ship']['name']} Fn {t.fn[args.fn_index]:g}: infinite-frequency estimate "
+              f"(A_inf against the strip theory's own value: 'hint')\n{est.report()}\n\n")
+    out.write(f"state-space memory, target R2 >= {args.r2:g}, order <= {args.max_order}\n{ss.report()}\n")
+    short = [r[0] for r in ss.table() if min(r[2], r[3]) < args.r2]
+    worst = min(min(r[2], r[3]) for r in ss.table())
+    out.write(f"couplings below the target (largest order or passivity reached first): "
+              f"{', '.join(short) if short else 'none'}\nlowest R2 of a coupling: {worst:.6f}\n")
+    return 0
+
+
 def cmd_simulate(args, out=None):
     """Time-domain simulation from a table file (Cummins equation with fluid memory); CSV of the outputs."""
     from .timedomain import InputError
@@ -637,6 +663,13 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ship_options(c)
     c.add_argument("--nu-l", default="1:20:0.5", help="nu L values (wave number times Lpp), default 1:20:0.5")
     c.set_defaults(func=cmd_coefficients)
+
+    mm = sub.add_parser("memory", help="fluid-memory fit of a table file, per coupling", description=cmd_memory.__doc__)
+    mm.add_argument("--tables", required=True, help="table file from hydro tables")
+    mm.add_argument("--fn-index", type=int, default=0, help="which Froude number of the table (default 0)")
+    mm.add_argument("--r2", type=float, default=0.99999, help="target R2 per coupling (default 0.99999, the model's)")
+    mm.add_argument("--max-order", type=int, default=20, help="largest order per coupling (default 20)")
+    mm.set_defaults(func=cmd_memory)
 
     sm = sub.add_parser("simulate", help="time-domain simulation from a table file", description=cmd_simulate.__doc__)
     sm.add_argument("--tables", required=True, help="table file from hydro tables")

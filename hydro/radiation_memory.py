@@ -896,11 +896,11 @@ class RadiationStateSpace:
         return [(f.name, f.order, f.r2_real, f.r2_imag, f.r2_K, f.passive) for _, f in sorted(self.fits.items())]
 
     def report(self) -> str:
-        lines = [f"{'coupling':14s} {'order':>5s} {'R2 Re':>8s} {'R2 Im':>8s} {'R2 K(t)':>8s}  passive",
-                 "-" * 56]
+        lines = [f"{'coupling':14s} {'order':>5s} {'R2 Re':>9s} {'R2 Im':>9s} {'R2 K(t)':>9s}  passive",
+                 "-" * 59]
         for name, order, r2r, r2i, r2k, passive in self.table():
             ps = "-" if passive is None else ("yes" if passive else "NO")
-            lines.append(f"{name:14s} {order:5d} {r2r:8.4f} {r2i:8.4f} {r2k:8.4f}  {ps}")
+            lines.append(f"{name:14s} {order:5d} {r2r:9.6f} {r2i:9.6f} {r2k:9.6f}  {ps}")
         lines.append(f"total states: {self.n_states}")
         return "\n".join(lines)
 

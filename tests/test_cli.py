@@ -253,3 +253,24 @@ def test_coefficients_from_tables_equal_the_direct_solution(tmp_path, capsys):
     for c in cols:
         a, b = r1[o1, h1.index(c)], r2[o2, h2.index(c)]
         assert np.allclose(a, b, rtol=3e-3, atol=1e-6 * np.abs(b).max()), c
+
+
+def test_memory_command_reports_every_coupling(small_table_path, capsys):
+    code, out, err = run(["memory", "--tables", small_table_path], capsys)
+    assert code == 0, err
+    fit = out.split("state-space memory", 1)[1]
+    rows = [line.split() for line in fit.splitlines() if len(line.split()) == 6 and line.split()[1].isdigit()]
+    names = {r[0] for r in rows}
+    assert {"sway-sway", "heave-heave", "roll-roll", "pitch-pitch", "yaw-yaw", "heave-pitch", "sway-yaw"} <= names
+    assert all(r[5] == "yes" for r in rows if r[0].split("-")[0] == r[0].split("-")[1])  # diagonal: passive
+    lines = out.strip().splitlines()
+    lowest = float(lines[-1].split()[-1])
+    assert lowest == pytest.approx(min(min(float(r[2]), float(r[3])) for r in rows), abs=2e-6)
+    assert lowest >= 0.99  # issue 6's goal for every coupling
+    below = lines[-2].split(": ", 1)[1]
+    short = {r[0] for r in rows if min(float(r[2]), float(r[3])) < 0.99999}
+    assert (set(below.split(", ")) if below != "none" else set()) == short
+    code, _, err = run(["memory", "--tables", small_table_path, "--r2", "1.5"], capsys)
+    assert code == 2 and "--r2" in err
+    code, _, err = run(["memory", "--tables", small_table_path + ".missing"], capsys)
+    assert code == 2 and "missing" in err
