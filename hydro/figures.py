@@ -169,42 +169,35 @@ def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", 
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7)
         save(fig, f"fig{fig_no:02d}_s175_exciting_chi{int(h)}", cols, rows)
-    # ---- motion figures
-    def motion_fig(fig_no, h, show_modes, drifts, title):
-        fig, axs = plt.subplots(1, len(show_modes), figsize=(4.2 * len(show_modes), 3.8))
-        header = ["lambda_over_l"]
-        data = [lam]
-        for ax, m in zip(np.atleast_1d(axs), show_modes):
-            j = modes.index(m)
-            for b in drifts:
-                a = amp(h, b)[:, j]
-                ax.plot(lam, a, label=f"β0 = {b:g}°")
-                header.append(f"{m}_beta{b:+g}")
-                data.append(a)
-            ax.set_title(f"{m}, χ = {h:g}°, Fn = 0.15")
-            ax.set_xlabel("λ/L")
+    # ---- motion figures: one panel per mode, one curve per (label, CSV column, values)
+    def panel_fig(stem, x, x_name, x_label, panels, suptitle=None, width=4.2):
+        fig, axs = plt.subplots(1, len(panels), figsize=(width * len(panels), 3.8))
+        header, data = [x_name], [x]
+        for ax, (m, title, curves) in zip(np.atleast_1d(axs), panels):
+            for label, column, y in curves:
+                ax.plot(x, y, label=label)
+                header.append(column)
+                data.append(y)
+            ax.set_title(title)
+            ax.set_xlabel(x_label)
             ax.set_ylabel(ylab[m])
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7)
-        fig.suptitle(title, fontsize=9)
-        save(fig, f"fig{fig_no:02d}_s175_motions", header, np.array(data).T)
+        if suptitle:
+            fig.suptitle(suptitle, fontsize=9)
+        save(fig, stem, header, np.array(data).T)
+
+    def motion_fig(fig_no, h, show_modes, drifts, title):
+        panels = [(m, f"{m}, χ = {h:g}°, Fn = 0.15",
+                   [(f"β0 = {b:g}°", f"{m}_beta{b:+g}", amp(h, b)[:, modes.index(m)]) for b in drifts])
+                  for m in show_modes]
+        panel_fig(f"fig{fig_no:02d}_s175_motions", lam, "lambda_over_l", "λ/L", panels, title)
 
     if 10 in which:
-        fig, axs = plt.subplots(1, 5, figsize=(20, 3.8))
-        header, data = ["lambda_over_l"], [lam]
-        for ax, m in zip(axs, modes):
-            j = modes.index(m)
-            for h in (0.0, 90.0):
-                a = amp(h, 0.0)[:, j]
-                ax.plot(lam, a, label=f"χ = {h:g}°")
-                header.append(f"{m}_chi{int(h)}")
-                data.append(a)
-            ax.set_title(f"{m}, β0 = 0, Fn = 0.15")
-            ax.set_xlabel("λ/L")
-            ax.set_ylabel(ylab[m])
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
-        save(fig, "fig10_s175_motions", header, np.array(data).T)
+        panels = [(m, f"{m}, β0 = 0, Fn = 0.15",
+                   [(f"χ = {h:g}°", f"{m}_chi{int(h)}", amp(h, 0.0)[:, modes.index(m)]) for h in (0.0, 90.0)])
+                  for m in modes]
+        panel_fig("fig10_s175_motions", lam, "lambda_over_l", "λ/L", panels, width=4.0)
     if 11 in which:
         motion_fig(11, 0.0, ["heave", "pitch"], (0.0, -5.0, -10.0), "Fig. 11: head waves, heave and pitch")
     if 12 in which:
@@ -216,21 +209,10 @@ def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", 
     if 15 in which:
         betas = np.arange(-10.0, 5.0001, 0.5)
         lams = (0.7, 1.2)
-        om = np.sqrt(2 * np.pi * g / (np.array(lams) * L))
-        r = dm.motions(om, np.radians(90.0))
-        fig, axs = plt.subplots(1, 5, figsize=(20, 3.8))
-        header, data = ["beta0_deg"], [betas]
-        for ax, m in zip(axs, modes):
-            j = modes.index(m)
-            for k, lv in enumerate(lams):
-                a = np.array([r.nondimensional_amplitudes(-U * np.radians(b), g)[k, j] for b in betas])
-                ax.plot(betas, a, label=f"λ/L = {lv:g}")
-                header.append(f"{m}_lam{lv:g}")
-                data.append(a)
-            ax.set_title(f"{m}, χ = 90°, Fn = 0.15")
-            ax.set_xlabel("β0 (deg)")
-            ax.set_ylabel(ylab[m])
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
-        save(fig, "fig15_s175_motions_vs_drift", header, np.array(data).T)
+        r = dm.motions(np.sqrt(2 * np.pi * g / (np.array(lams) * L)), np.radians(90.0))
+        amps = np.array([r.nondimensional_amplitudes(-U * np.radians(b), g) for b in betas])  # (beta, lam, mode)
+        panels = [(m, f"{m}, χ = 90°, Fn = 0.15",
+                   [(f"λ/L = {lv:g}", f"{m}_lam{lv:g}", amps[:, k, modes.index(m)]) for k, lv in enumerate(lams)])
+                  for m in modes]
+        panel_fig("fig15_s175_motions_vs_drift", betas, "beta0_deg", "β0 (deg)", panels, width=4.0)
     return written
