@@ -271,8 +271,8 @@ def test_build_memory_and_named_couplings(syn):
 
 
 # -------------------------------------------------------------------------------------------- discretisation
-def _rk4(Ar, Br, u_of_t, t_end, n):
-    z = np.zeros(Ar.shape[0])
+def _rk4(Ar, Br, u_of_t, t_end, n, z0=None):
+    z = np.zeros(Ar.shape[0]) if z0 is None else np.array(z0, float)
     h = t_end / n
     t = 0.0
     f = lambda t, z: Ar @ z + Br @ u_of_t(t)
@@ -301,19 +301,7 @@ def test_discretisation_is_exact(syn, method):
             uk = lambda t, k=k: u[k]
         else:
             uk = lambda t, k=k: u[k] + (u[k + 1] - u[k]) * t / dt
-        zz = z.copy()
-        # integrate one step from the current state
-        h = dt / 40
-        tt = 0.0
-        for _ in range(40):
-            f = lambda t, y: ss.Ar @ y + ss.Br @ uk(t)
-            k1 = f(tt, zz)
-            k2 = f(tt + h / 2, zz + h / 2 * k1)
-            k3 = f(tt + h / 2, zz + h / 2 * k2)
-            k4 = f(tt + h, zz + h * k3)
-            zz = zz + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            tt += h
-        z = zz
+        z = _rk4(ss.Ar, ss.Br, uk, dt, 40, z0=z)  # one step from the current state, 40 RK4 sub-steps
         assert np.allclose(ss.Cr @ z, mu[k + 1], rtol=1e-7, atol=1e-9 * np.abs(mu).max())
 
 
