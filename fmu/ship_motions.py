@@ -19,12 +19,8 @@ state go back to their values after fmi2Instantiate.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
-import sys
-import threading
-import types
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
@@ -91,28 +87,6 @@ def variable_units() -> dict:
     return units
 
 
-# model data (tables + fluid-memory fit) per table content: all instances of the FMU in one process share one fit,
-# whichever folder the host extracted the FMU to. The registry lives in a module of its own in sys.modules because
-# this file is imported under the name 'ship_motions' from each FMU's resources folder (and by the builder from a
-# staging folder): each import is a separate module object, the registry is one per process.
-_REGISTRY = sys.modules.setdefault("_ship_motions_fmu_registry", types.ModuleType("_ship_motions_fmu_registry"))
-_DATA: dict = _REGISTRY.__dict__.setdefault("data", {})
-_DATA_LOCK = _REGISTRY.__dict__.setdefault("lock", threading.Lock())
-
-
-def _model_data(path: str):
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    key = h.hexdigest()
-    with _DATA_LOCK:
-        data = _DATA.get(key)
-        if data is None:
-            data = _DATA[key] = load_model_data(path)
-    return data
-
-
 class _Refused(Exception):
     """An input or call the slave refuses (logged with fmi2Error, fmi2DoStep returns fmi2Discard)."""
 
@@ -166,7 +140,8 @@ class ShipMotions(Fmi2Slave):
                                         description=doc, getter=(lambda n=name: self._out[n])))
 
         self._table = os.path.join(str(self.resources), TABLE_FILE)
-        self._data = _model_data(self._table)   # a missing/corrupt table is a broken FMU: fmi2Instantiate fails
+        # shared per table content (hydro.simulation); a missing/corrupt table is a broken FMU: fmi2Instantiate fails
+        self._data = load_model_data(self._table)
         self._out = {}
         self._make_simulation()                  # the start values of the outputs: the default initial state
 

@@ -18,8 +18,8 @@ over `ramp_s` seconds (variance monotone, hydro.waves.CrossFade); the first sea 
 
 from __future__ import annotations
 
+import hashlib
 import math
-import os
 import threading
 from dataclasses import dataclass, field
 
@@ -88,16 +88,19 @@ _CACHE_LOCK = threading.Lock()
 
 
 def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) -> _ModelData:
-    """The tables of a file and the fluid-memory fit to them, cached per (file, modification time, fn, target):
-    several instances (FMU instances, resets, node restarts) share one fit. Raises hydro.tables.TableError for a
-    missing or malformed file."""
+    """The tables of a file and the fluid-memory fit to them, cached per (file content, fn, target): every user in
+    the process shares one fit - FMU instances (each host extracts its FMU, table included, to a folder of its own),
+    resets, node restarts, the CLI. Raises hydro.tables.TableError for a missing or malformed file."""
     from .tables import TableError, load_tables
 
+    digest = hashlib.sha256()
     try:
-        st = os.stat(path)
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                digest.update(block)
     except OSError as exc:
         raise TableError(f"table file {path!r}: {exc.strerror}") from None
-    key = (os.path.abspath(path), st.st_mtime_ns, st.st_size, int(fn_index), float(r2_target))
+    key = (digest.hexdigest(), int(fn_index), float(r2_target))
     with _CACHE_LOCK:
         data = _CACHE.get(key)
         if data is None:
