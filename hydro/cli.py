@@ -230,7 +230,7 @@ def cmd_demo(args, out=None):
     bad = [m for m in log.messages if m.decoded is None]
     out.write(f"read back {len(log.messages)} messages on {len(log.topics)} topics "
               f"({', '.join(f'{k} {v}' for k, v in sorted(log.counts.items()))}); undecodable: {len(bad)}\n")
-    rs = replay(ns["mcap_path"], rate=100.0, log=read_log(ns["mcap_path"], decode=False))
+    rs = replay(ns["mcap_path"], rate=100.0, log=log)  # the log just read: replay publishes its raw CDR bytes
     out.write(f"replayed {rs['messages']} messages at 100x: logged span {rs['log_span_s']:.1f} s, replayed in "
               f"{rs['replay_span_s']:.2f} s\n")
     out.write(f"S-175 Fn 0.15: head-sea heave peak {head[:, cols.index('heave_amp')].max():.3f} at lambda/L "

@@ -28,6 +28,7 @@ import numpy as np
 from . import waves as W
 from .frames import EnuPose, ned_to_enu
 from .timedomain import InputError, MemoryModel, ModelOutputs, ShipMotionModel
+from .timedomain import check_finite as _finite
 
 __all__ = ["ShipSimulation", "RegularWaveSpec", "IrregularSeaSpec", "InputError", "relative_wave_direction",
            "load_model_data"]
@@ -39,15 +40,6 @@ MAX_STEEPNESS = 1.0 / 7.0
 def relative_wave_direction(heading_deg: float, chi_deg: float) -> float:
     """Compass direction (deg, waves come from) of waves meeting a ship of heading psi0 at the tables' chi."""
     return float((heading_deg - chi_deg) % 360.0)
-
-
-def _finite(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputError(f"{name} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise InputError(f"{name} must be finite, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -164,6 +156,10 @@ class ShipSimulation:
         return self.model.t
 
     # ------------------------------------------------------------------ inputs
+    def check_drift(self, beta0_deg: float) -> float:
+        """Raise InputError if the drift angle cannot be applied (not finite, beyond the table's range); no change."""
+        return self.model._check_beta(_finite("drift angle beta0", beta0_deg))
+
     def set_drift(self, beta0_deg: float):
         """Drift angle beta0 [deg] (the paper's sign: V0 = -U beta0, negative = drifting to starboard)."""
         self.model.set_drift(_finite("drift angle beta0", beta0_deg))
@@ -245,7 +241,7 @@ class ShipSimulation:
         t0 = self.model.t
         first = self._sea is None and self._fade_end is None
         new = self.check_waves(spec, t_ramp=ramp_s if first else 0.0, t_start=t0)
-        self._collapse_fade(force=True)
+        self._collapse_fade()  # a finished fade first; a running one becomes the 'before' of the new fade
         if self._sea is None or ramp_s == 0:
             sea = new
             self._fade_end = self._fade_after = None
@@ -257,9 +253,9 @@ class ShipSimulation:
         self.model.set_sea_state_with_ramp(sea)
         self.spec = spec
 
-    def _collapse_fade(self, force=False):
-        """After a cross-fade has finished, drop the faded-out components (their gain is 0). force: a new change
-        arrives during a fade - the running fade is kept as the 'before' of the next one (CrossFade chains)."""
+    def _collapse_fade(self):
+        """After a cross-fade has finished, drop the faded-out components (their gain is 0). A change arriving during
+        a fade keeps the running fade as the 'before' of the next one (CrossFade chains)."""
         if self._fade_end is not None and self.model.t >= self._fade_end - 1e-9:
             self._sea = self._fade_after
             self.model.set_sea_state_with_ramp(self._sea)

@@ -30,7 +30,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.signal import lfilter  # imported here, not in run(): scipy.signal's first import takes ~0.3 s
 
-__all__ = ["ShipMotionModel", "ModelOutputs", "InputError", "foh_discretisation"]
+__all__ = ["ShipMotionModel", "ModelOutputs", "InputError", "check_finite", "foh_discretisation"]
 
 MODES = ("sway", "heave", "roll", "pitch", "yaw")
 _MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0])  # y -> -y: sway, roll, yaw change sign
@@ -38,6 +38,16 @@ _MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0])  # y -> -y: sway, roll, yaw cha
 
 class InputError(ValueError):
     """An input (drift angle, heading, sea state, time step) outside what the model can represent."""
+
+
+def check_finite(name: str, value) -> float:
+    """value as a float if it is a finite real number (not a bool, not a string); else InputError naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError(f"{name} must be finite, got {value!r}")
+    return v
 
 
 def foh_discretisation(Ac: np.ndarray, Bc: np.ndarray, dt: float):
@@ -201,16 +211,14 @@ class ShipMotionModel:
         return float(min(20.0, max(5.0, b.max() if b.size else 0.0)))
 
     def _check_beta(self, b):
+        b = check_finite("drift angle beta0", b)
         lim = self.max_drift_deg
-        if not isinstance(b, (int, float, np.floating, np.integer)) or not math.isfinite(b) or abs(b) > lim:
-            raise InputError(f"drift angle beta0 = {b} deg must be finite and within +-{lim:g} deg (the table's "
-                             "drift range)")
-        return float(b)
+        if abs(b) > lim:
+            raise InputError(f"drift angle beta0 = {b} deg must be within +-{lim:g} deg (the table's drift range)")
+        return b
 
     def _check_heading(self, h):
-        if not isinstance(h, (int, float, np.floating, np.integer)) or not math.isfinite(h):
-            raise InputError(f"heading {h} deg must be a finite number")
-        return float(h)
+        return check_finite("heading", h)
 
     def restoring_matrix(self) -> np.ndarray:
         """The model's total stiffness: hydrostatics C + the speed stiffness C_speed = -D of the heave-pitch block +
@@ -388,7 +396,8 @@ class ShipMotionModel:
                     self._partial.clear()
                 mats = self._partial[key] = foh_discretisation(self._Ac, self._Bc, h)
             self._advance(h, *mats)
-        self.t = float(t_end) if abs(self.t - t_end) <= tol * max(1.0, abs(t_end)) else self.t
+        if abs(self.t - t_end) <= tol * max(1.0, abs(t_end)):
+            self.t = float(t_end)  # no drift of the clock by rounding of the step sums
         return self.outputs()
 
     def _advance(self, h, Phi, G0, G1):

@@ -246,7 +246,7 @@ class ShipMotionNode(Node):
                 if spec != self._pending.get("waves", (self.waves,))[0]:  # (a new ramp_s alone: for the next)
                     pending["waves"] = (spec, float(new["waves.ramp_s"]))
             if "drift_deg" in names:
-                self._check_drift(new["drift_deg"])
+                self.sim.check_drift(new["drift_deg"])
                 pending["drift"] = float(new["drift_deg"])
             if "heading_deg" in names:
                 if not math.isfinite(new["heading_deg"]):
@@ -261,11 +261,6 @@ class ShipMotionNode(Node):
         self._pending.update(pending)
         self._event({"event": "parameters", "accepted": True, "changes": {par.name: par.value for par in params}})
         return SetParametersResult(successful=True)
-
-    def _check_drift(self, beta):
-        lim = self.sim.max_drift_deg
-        if not math.isfinite(beta) or abs(beta) > lim:
-            raise InputError(f"drift angle {beta} deg must be finite and within +-{lim:g} deg (the table's range)")
 
     # ------------------------------------------------------------------ input
     def on_cmd_velocity(self, data: bytes):
@@ -284,7 +279,7 @@ class ShipMotionNode(Node):
                 raise InputError(f"speed {speed:.3f} m/s (u = {u:.3f}) is not within {100 * tol:g} % of the "
                                  f"table's {self.speed:.3f} m/s")
             beta = math.degrees(math.atan2(v, u))
-            self._check_drift(beta)
+            self.sim.check_drift(beta)
         except InputError as exc:
             self.get_logger().warning(f"cmd_velocity ignored (last good input kept): {exc}",
                                       throttle_duration_sec=1.0)
