@@ -59,6 +59,14 @@ class ShipFileError(ValueError):
     """A ship definition (TOML) file that is missing, malformed or inconsistent; the message names the key."""
 
 
+def _find_station(stations, number: float, owner: str):
+    """The station of a list with this station number (to 1e-9); KeyError naming the owner otherwise."""
+    for st in stations:
+        if abs(st.number - number) < 1e-9:
+            return st
+    raise KeyError(f"{owner}: no station {_fmt_station(number)}")
+
+
 def _fmt_station(number: float) -> str:
     """Station label used in messages: 19.5, -0.38, 3 (as in the offsets file, without trailing zeros)."""
     s = f"{number:.4f}".rstrip("0").rstrip(".")
@@ -105,10 +113,7 @@ class Offsets:
         return np.array([s.number for s in self.stations])
 
     def station(self, number: float) -> OffsetStation:
-        for s in self.stations:
-            if abs(s.number - number) < 1e-9:
-                return s
-        raise KeyError(f"{self.source}: no station {_fmt_station(number)}")
+        return _find_station(self.stations, number, self.source)
 
 
 # column aliases (header names are normalised: lower case, text from '(' on dropped, spaces -> '_')
@@ -455,10 +460,7 @@ class Hull:
         return np.array([s.immersion for s in self.stations])
 
     def station(self, number: float) -> HullStation:
-        for s in self.stations:
-            if abs(s.number - number) < 1e-9:
-                return s
-        raise KeyError(f"{self.name}: no station {_fmt_station(number)}")
+        return _find_station(self.stations, number, self.name)
 
     def wet_stations(self) -> list[HullStation]:
         """Stations with a contour for the 2D solver (aft -> fwd)."""
