@@ -61,8 +61,9 @@ def test_refused_inputs_leave_the_state_untouched(table_path):
            lambda: sim.set_heading(float("inf")), lambda: sim.set_drift("5"),
            lambda: sim.set_waves(RegularWaveSpec(1.0, 100.0, 0.0)),      # period outside the table
            lambda: sim.set_waves(RegularWaveSpec(-1.0, 10.0, 0.0)),
-           lambda: sim.set_waves(RegularWaveSpec(8.0, 6.0, 0.0)),        # steeper than breaking
+           lambda: sim.set_waves(RegularWaveSpec(8.0, 7.0, 0.0)),        # steeper than breaking (limit 5.5 m)
            lambda: sim.set_waves(IrregularSeaSpec(hs=float("nan"), tp=10.0)),
+           lambda: sim.set_waves(IrregularSeaSpec(hs=15.0, tp=7.0)),  # steeper than breaking
            lambda: sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, n_frequencies=0)),
            lambda: sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, spectrum="bretschneider")),
            lambda: sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, seed=-1)),

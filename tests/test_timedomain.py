@@ -276,7 +276,7 @@ def test_fitted_memory_reproduces_every_dof_of_the_frequency_domain_solution(tab
     frequency, the drift's current correction and exciting force F1 + tau F_tau, and the model's own stiffness
     (course-keeping springs in place of the Munk yaw moment, ShipMotionModel.restoring_matrix). A 200-s ramp keeps
     the slow course-keeping mode (300 s) from being excited, which a 12-period fit window cannot separate.
-    Measured: at most 0.42 % (head-sea heave at lambda/L 0.8)."""
+    Measured (printed with -s): at most 0.81 % (beta0 = -10 deg, head seas), 0.42 % without drift."""
     from scipy.interpolate import CubicSpline
 
     t = tables
@@ -300,11 +300,13 @@ def test_fitted_memory_reproduces_every_dof_of_the_frequency_domain_solution(tab
     xi_td, xi_fd = np.array(xi_td), np.array(xi_fd)
     nu = t.omega**2 / 9.81
     scale = np.c_[np.ones_like(nu), np.ones_like(nu), nu, nu, nu]  # per unit wave amplitude / wave slope
-    checked = 0
+    checked, worst = 0, 0.0
     for j in range(5):
         amp = np.abs(xi_fd[:, j])
         sig = amp / scale[:, j] >= 0.02
         err = np.abs(xi_td[sig, j] - xi_fd[sig, j]) / amp[sig]
         assert np.all(err < 0.01), (j, err)
         checked += int(sig.sum())
+        worst = max([worst, *err])
+    print(f"beta0 {beta:g} chi {chi_deg:g}: largest error {100 * worst:.2f} % of the amplitude")
     assert checked >= (12 if chi_deg == 0 and beta == 0 else 20)
