@@ -1,4 +1,4 @@
-"""Real-time factor of the ShipMotions FMU through fmpy (issue 7 goal: >= 500x at a 0.05 s communication step),
+"""Real-time factor of the ShipMotions FMU through fmpy (goal: >= 500x at a 0.05 s communication step),
 next to the native model, and where the time goes.
 
 Irregular long-crested beam sea (JONSWAP Hs 3 m, Tp 10 s from port, 200 components), drift -5 deg, 600 s, 0.05 s.
@@ -49,7 +49,7 @@ def main():
     from fmpy.fmi2 import FMU2Slave
 
     from fmu.build import build_fmu
-    from hydro.simulation import IrregularSeaSpec, ShipSimulation
+    from hydro.timedomain.simulation import IrregularSeaSpec, ShipSimulation
 
     tmp = tempfile.mkdtemp(prefix="bench_fmu_")
     t0 = time.perf_counter()

@@ -1,4 +1,4 @@
-"""End-to-end time of the S-175 RAOs: 40 wavelengths x 13 headings at one Froude number (issue 4 goal: <= 5 s).
+"""End-to-end time of the S-175 RAOs: 40 wavelengths x 13 headings at one Froude number (goal: <= 5 s).
 
 Breakdown: ship loading (offsets, hydrostatics), the section database (2D solves of every station on the frequency
 grid, in worker processes), the strip integration + motion solution for all 520 (wavelength, heading) pairs.
@@ -12,8 +12,8 @@ import time
 
 import numpy as np
 
-from hydro.hull import load_ship
-from hydro.seakeeping import Seakeeping
+from hydro.ship import load_ship
+from hydro.strip.seakeeping import Seakeeping
 
 
 def main():

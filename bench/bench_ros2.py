@@ -1,4 +1,4 @@
-"""ROS 2 node benchmark (issue 8; figures printed, never asserted): S-175 table, irregular JONSWAP beam sea
+"""ROS 2 node benchmark (figures printed, never asserted): S-175 table, irregular JONSWAP beam sea
 (Hs 3 m, Tp 10 s, 200 components), drift -5 deg.
 
 1. Real time at 100 Hz (wall clock), the node as a separate process, for --seconds: the interval jitter
@@ -111,7 +111,7 @@ def ftrt(tables, duration):
         print(f"faster than real time, {rate:g} Hz output, {duration:g} s: real-time factor {s['realtime_factor']:.0f} "
               f"({s['wall_s']:.2f} s wall, {1e6 * s['wall_s'] / s['ticks']:.0f} us per tick, {s['messages']} messages, "
               f"MCAP {size:.1f} MB; setup {s['setup_s']:.1f} s)")
-    from hydro.simulation import IrregularSeaSpec, ShipSimulation
+    from hydro.timedomain.simulation import IrregularSeaSpec, ShipSimulation
 
     sim = ShipSimulation.from_file(tables, beta0_deg=-5.0)
     sim.set_waves(IrregularSeaSpec(3.0, 10.0, 270.0))

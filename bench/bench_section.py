@@ -1,7 +1,7 @@
 """Cost of the 2D section solver per section per frequency.
 
-Zero drift: 3 radiation modes + 1 diffraction problem (issue 2 goal: <= 1 ms at 40 panels).
-O(tau) drift problem: extra cost on top of the zero-drift solve, for 1 and for 13 headings (issue 3 goal: the O(tau)
+Zero drift: 3 radiation modes + 1 diffraction problem (goal: <= 1 ms at 40 panels).
+O(tau) drift problem: extra cost on top of the zero-drift solve, for 1 and for 13 headings (goal: the O(tau)
 part for 13 headings together <= 2x the zero-drift solve).
 
 Run: .venv/bin/python bench/bench_section.py
@@ -18,8 +18,8 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from hydro.geometry import semicircle  # noqa: E402
-from hydro.section_solver import SectionSolver  # noqa: E402
+from hydro.section.geometry import semicircle  # noqa: E402
+from hydro.section.solver import SectionSolver  # noqa: E402
 
 
 def per_call(fn, min_time=1.0):

@@ -1,4 +1,4 @@
-"""Benchmark hydro.special.exp1_scaled against np.exp(u) * scipy.special.exp1(u).
+"""Benchmark hydro.section.special.exp1_scaled against np.exp(u) * scipy.special.exp1(u).
 
 Run:  PYTHONPATH=. python3 bench/bench_special.py [--repeat N]
 
@@ -20,10 +20,10 @@ import numpy as np
 import scipy.special
 
 try:
-    from hydro.special import exp1_scaled, _table
+    from hydro.section.special import exp1_scaled, _table
 except ImportError:                                   # run from a checkout without PYTHONPATH
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from hydro.special import exp1_scaled, _table
+    from hydro.section.special import exp1_scaled, _table
 
 
 def left_half_plane(rng, n):

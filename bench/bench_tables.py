@@ -1,5 +1,5 @@
 """The full S-175 drift table: 40 wave frequencies (lambda/L 0.3-3), 13 headings 0-180 deg, 5 drift angles, one Fn
-(issue 5 goal: <= 10 s on the 2-core machine, linear or better in the number of headings).
+(goal: <= 10 s on the 2-core machine, linear or better in the number of headings).
 
 Prints the total, its breakdown (2D radiation + O(tau) solves on the section grid; scattering + O(tau) scattering
 solves; strip integration and motions) and the speed-up from the worker processes.
@@ -12,8 +12,8 @@ import time
 
 import numpy as np
 
-from hydro.hull import load_ship
-from hydro.seakeeping import Seakeeping
+from hydro.ship import load_ship
+from hydro.strip.seakeeping import Seakeeping
 
 
 def run(workers, n_headings=13, verbose=True):

@@ -1,6 +1,6 @@
 """Real-time factor of the time-domain model: 1 hour of a short-crested irregular sea (JONSWAP Hs 3 m, Tp 10 s,
 cos-2s spreading, 200 x 15 components... by default 20 frequencies x 15 directions = 300 components), dt = 0.05 s,
-one core (issue 6 goal: >= 5000x real time, memory flat in run length). Prints the factor and the per-step cost.
+one core (goal: >= 5000x real time, memory flat in run length). Prints the factor and the per-step cost.
 Run: .venv/bin/python bench/bench_timedomain.py [--tables T.npz] [--duration 3600]
 """
 
@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from hydro.timedomain import MemoryModel, ShipMotionModel
-from hydro.waves import IrregularSea
+from hydro.timedomain.model import MemoryModel, ShipMotionModel
+from hydro.timedomain.waves import IrregularSea
 
 
 def main():
@@ -23,11 +23,11 @@ def main():
     ap.add_argument("--duration", type=float, default=3600.0)
     ap.add_argument("--dt", type=float, default=0.05)
     args = ap.parse_args()
-    from hydro.tables import build_tables, load_tables, save_tables
+    from hydro.tables.table import build_tables, load_tables, save_tables
 
     path = args.tables
     if path is None:
-        from hydro.hull import load_ship
+        from hydro.ship import load_ship
 
         ship = load_ship("s175")
         lam = np.linspace(0.3, 3.0, 40)

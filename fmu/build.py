@@ -3,7 +3,7 @@
     from fmu.build import build_fmu
     build_fmu("s175_fn015.npz", "ShipMotions.fmu")       # or: hydro fmu build --tables T.npz --out ShipMotions.fmu
 
-The table is checked first (a missing or malformed file raises hydro.tables.TableError, a ValueError, before anything
+The table is checked first (a missing or malformed file raises hydro.tables.table.TableError, a ValueError, before anything
 is written); the FMU is written to a temporary file next to out_path and renamed, so a failure never leaves a partial
 FMU. pythonfmu 0.7 cannot declare units: the built modelDescription.xml gets <UnitDefinitions> and unit= /
 displayUnit= attributes here (angles in rad, displayed in deg).
@@ -78,7 +78,7 @@ def _rewrite_model_description(fmu_path: Path, units: dict) -> None:
 
 def build_fmu(tables_path, out_path) -> str:
     """Build the ShipMotions FMU from a table file (hydro tables / hydro demo); returns the FMU's path."""
-    from hydro.tables import load_tables
+    from hydro.tables.table import load_tables
 
     tables_path = os.fspath(tables_path)
     out_path = os.fspath(out_path)

@@ -21,7 +21,7 @@ DEMO = dict(heading_deg=0.0, drift_deg=-5.0, hs=3.0, tp=10.0, direction_deg=270.
 
 
 def _native(tables_path, n_steps, step):
-    from hydro.simulation import IrregularSeaSpec, ShipSimulation, load_model_data
+    from hydro.timedomain.simulation import IrregularSeaSpec, ShipSimulation, load_model_data
 
     data = load_model_data(tables_path)  # the fit the FMU's build made (cached per table content): no second fit
     sim = ShipSimulation(data.tables, data.memory, dt=0.05, heading_deg=DEMO["heading_deg"])

@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation slave (pythonfmu) of the ship motion model: hydro.simulation.ShipSimulation driven by the
+"""FMI 2.0 co-simulation slave (pythonfmu) of the ship motion model: hydro.timedomain.simulation.ShipSimulation driven by the
 FMU's inputs, no physics here. This file is copied into the FMU's resources/ folder by fmu/build.py together with
 the table file (resources/ship_tables.npz); it must stay self-contained (it imports numpy, hydro and pythonfmu only,
 all installed with the project into the Python the host runs the FMU in).
@@ -26,7 +26,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
-from hydro.simulation import IrregularSeaSpec, RegularWaveSpec, ShipSimulation, load_model_data
+from hydro.timedomain.simulation import IrregularSeaSpec, RegularWaveSpec, ShipSimulation, load_model_data
 
 TABLE_FILE = "ship_tables.npz"   # name of the table in the FMU's resources folder
 
@@ -140,7 +140,7 @@ class ShipMotions(Fmi2Slave):
                                         description=doc, getter=(lambda n=name: self._out[n])))
 
         self._table = os.path.join(str(self.resources), TABLE_FILE)
-        # shared per table content (hydro.simulation); a missing/corrupt table is a broken FMU: fmi2Instantiate fails
+        # shared per table content (hydro.timedomain.simulation); a missing/corrupt table is a broken FMU: fmi2Instantiate fails
         self._data = load_model_data(self._table)
         self._out = {}
         self._make_simulation()                  # the start values of the outputs: the default initial state
@@ -169,7 +169,7 @@ class ShipMotions(Fmi2Slave):
         try:
             self._sim = ShipSimulation(self._data.tables, self._data.memory, dt=dt, heading_deg=heading0,
                                        north=_finite("north0", self.north0), east=_finite("east0", self.east0))
-        except ValueError as exc:  # hydro.timedomain.InputError
+        except ValueError as exc:  # hydro.timedomain.model.InputError
             raise _Refused(str(exc)) from None
         self._applied = None
         self._applied_spec = None

@@ -9,11 +9,11 @@ import sys
 
 import numpy as np
 
-from .geometry import GeometryError
-from .io_utils import atomic_savefig, atomic_write_csv, write_csv
+from hydro.section.geometry import GeometryError
+from hydro.io_utils import atomic_savefig, atomic_write_csv, write_csv
 
-from .section_report import BASE_COLUMNS as SECTION_COLUMNS
-from .section_report import drift_columns, section_table
+from hydro.section.report import BASE_COLUMNS as SECTION_COLUMNS
+from hydro.section.report import drift_columns, section_table
 
 
 class CliError(Exception):
@@ -59,7 +59,7 @@ def _positive(name):
 
 
 def _build_contour(args):
-    from . import geometry
+    from hydro.section import geometry
 
     if args.contour:
         return geometry.read_contour_csv(args.contour)
@@ -136,7 +136,7 @@ def cmd_section(args, out=None):
 
 def _ursell_reference(kr):
     try:
-        from .verification import ursell
+        from hydro.verification import ursell
     except ImportError:  # pragma: no cover
         return None
     kr = np.asarray(kr, float)
@@ -153,7 +153,7 @@ def cmd_demo(args, out=None):
     beam-sea simulation of the S-175 drifting at beta0 = -5 deg (time-domain model, CSV and plot), the same run
     through the FMU in fmpy (CSV and plot) and through the ROS 2 node faster than real time (MCAP log), and the log
     read back and replayed."""
-    from .geometry import semicircle
+    from hydro.section.geometry import semicircle
 
     out = out or sys.stdout
     os.makedirs(args.out, exist_ok=True)
@@ -166,7 +166,7 @@ def cmd_demo(args, out=None):
     ref = _ursell_reference(kr)
     plot_section(rows, png_path, f"Half-immersed circular cylinder, {args.panels} panels, irregular frequencies removed", ref)
     out.write(f"wrote {csv_path}\nwrote {png_path}\n")
-    from .figures import figures_2d
+    from hydro.figures import figures_2d
 
     for path in figures_2d(os.path.join(args.out, "figures"), which=(2, 3)):
         out.write(f"wrote {path}\n")
@@ -177,9 +177,9 @@ def cmd_demo(args, out=None):
             dev = np.abs(rows[:, col] / ref[name] - 1)
             out.write(f"  {name:8s} {100 * dev[lo].max():6.3f} % | {100 * dev[~lo].max():6.3f} %\n")
     # the S-175 at Fn = 0.15, zero drift: RAOs in head and beam waves
-    from .hull import load_ship
-    from .seakeeping import Seakeeping
-    from .ship_report import plot_rao, rao_columns, rao_table
+    from hydro.ship import load_ship
+    from hydro.strip.seakeeping import Seakeeping
+    from hydro.strip.report import plot_rao, rao_columns, rao_table
 
     sk = Seakeeping(load_ship("s175"), 0.15, roll_damping=args.roll_damping)
     rao_rows = rao_table(sk, [0.0, 90.0], np.round(np.arange(0.3, 3.0001, 0.05), 10))  # roll peak at 2.64
@@ -192,8 +192,8 @@ def cmd_demo(args, out=None):
     head = rao_rows[rao_rows[:, 0] == 0.0]
     cols = rao_columns()
     # the drift table and the paper's Figs. 6-15
-    from .figures import figures_ship
-    from .tables import build_tables, save_tables
+    from hydro.figures import figures_ship
+    from hydro.tables.table import build_tables, save_tables
 
     lam_t = np.linspace(0.2, 3.0, 40)  # down to 0.2: the time-domain demo sea keeps ~98 % of its energy
     om_t = np.sort(np.sqrt(2 * math.pi * sk.ship.g / (lam_t * sk.ship.lpp)))
@@ -243,7 +243,7 @@ def cmd_demo(args, out=None):
 
 def cmd_figures(args, out=None):
     """Regenerate the calculated parts of the paper's figures (PNG + CSV)."""
-    from .figures import AVAILABLE, figures_2d, figures_ship
+    from hydro.figures import AVAILABLE, figures_2d, figures_ship
 
     out = out or sys.stdout
     which = AVAILABLE if args.only is None else tuple(int(v) for v in parse_float_list(args.only, "--only"))
@@ -264,7 +264,7 @@ def _ship_from_args(args):
     """The ship of --ship (built-in name or TOML file) with the loading overrides applied."""
     import dataclasses
 
-    from .hull import load_ship
+    from hydro.ship import load_ship
 
     try:
         ship = load_ship(args.ship)
@@ -288,7 +288,7 @@ def _ship_from_args(args):
 
 
 def _seakeeping_from_args(args, drift=False):
-    from .seakeeping import Seakeeping
+    from hydro.strip.seakeeping import Seakeeping
 
     fn = _single_fn(args)
     ship = _ship_from_args(args)
@@ -311,7 +311,7 @@ def _drifts(args):
     d = parse_float_list(args.drift, "--drift")
     if np.any(np.abs(d) > 20):
         raise CliError(f"--drift: drift angles must lie within +-20 deg (first-order theory), got {d[np.abs(d) > 20][0]:g}")
-    from .drift_strip import drift_credibility
+    from hydro.strip.drift_strip import drift_credibility
 
     for msg in drift_credibility(d, 0.0):
         print(f"hydro: warning: {msg}", file=sys.stderr)
@@ -331,7 +331,7 @@ def _on_grid(values, grid, name):
 
 def _table_for_args(args):
     """The table of --tables and the index of the requested --fn in it."""
-    from .tables import load_tables
+    from hydro.tables.table import load_tables
 
     t = load_tables(args.tables)
     fn = _single_fn(args)
@@ -341,8 +341,8 @@ def _table_for_args(args):
 
 
 def _rao_from_tables(args, out):
-    from .ship_report import RAO_ORDER, rao_columns
-    from .strip import MODES_3D
+    from hydro.strip.report import RAO_ORDER, rao_columns
+    from hydro.strip.strip_theory import MODES
 
     t, f = _table_for_args(args)
     hi = _on_grid(_headings(args.heading), t.chi_deg, "--heading")
@@ -359,7 +359,7 @@ def _rao_from_tables(args, out):
                 row = ([b] if drifts is not None else []) + [t.chi_deg[h], t.lambda_over_l[k], t.omega[k],
                                                              t.omega_e0[f, h, k]]
                 for m in RAO_ORDER:
-                    j = MODES_3D.index(m)
+                    j = MODES.index(m)
                     v = xi[h, k, j]
                     row += [abs(v) / (nu if j >= 2 else 1.0), math.degrees(np.angle(v))]
                 rows.append(row)
@@ -377,7 +377,7 @@ def _headings(text):
 
 def cmd_rao(args, out=None):
     """Motion RAOs of a ship: one row per (heading, lambda/L), or per (drift, heading, lambda/L) with --drift."""
-    from .ship_report import plot_rao, rao_columns, rao_table
+    from hydro.strip.report import plot_rao, rao_columns, rao_table
 
     out = out or sys.stdout
     args.wavelength_ratio_given = args.wavelength_ratio is not None
@@ -392,7 +392,7 @@ def cmd_rao(args, out=None):
     drifts = _drifts(args)
     sk = _seakeeping_from_args(args, drift=drifts is not None)
     if drifts is not None:
-        from .ship_report import drift_rao_table
+        from hydro.strip.report import drift_rao_table
 
         dm = sk.drift_model()
         rows = drift_rao_table(dm.motions, headings, lam, drifts, sk.ship.lpp, sk.ship.g, sk.U)
@@ -408,7 +408,7 @@ def cmd_rao(args, out=None):
 
 def cmd_coefficients(args, out=None):
     """Added mass, damping and exciting forces against nu L in the paper's section 5 normalisation (--drift, --tables)."""
-    from .ship_report import coefficient_columns, coefficient_table
+    from hydro.strip.report import coefficient_columns, coefficient_table
 
     out = out or sys.stdout
     nul = parse_float_list(args.nu_l, "--nu-l")
@@ -425,7 +425,7 @@ def cmd_coefficients(args, out=None):
 
 def _coefficients_from_tables(args, out, drifts):
     """hydro coefficients --tables: the table's A, B, F at its own frequencies (nu L = omega^2 L / g), any drift."""
-    from .ship_report import _coefficient_row, coefficient_columns, coefficient_scales
+    from hydro.strip.report import _coefficient_row, coefficient_columns, coefficient_scales
 
     t, f = _table_for_args(args)
     hi = _on_grid(_headings(args.heading), t.chi_deg, "--heading")
@@ -447,7 +447,7 @@ def _coefficients_from_tables(args, out, drifts):
 
 def cmd_tables(args, out=None):
     """Precompute the (Fn, chi, omega) tables with the drift dependence (one .npz file, numpy-readable)."""
-    from .tables import build_tables, save_tables
+    from hydro.tables.table import build_tables, save_tables
 
     out = out or sys.stdout
     fns = parse_float_list(str(args.fn), "--fn")
@@ -471,8 +471,8 @@ def cmd_tables(args, out=None):
 def _parse_waves(text, heading_deg, seed):
     """'none' | 'regular:amp=A,period=T,dir=CHI[,ramp=R]' | 'jonswap:hs=H,tp=T,dir=CHI[,gamma=G][,s=S][,n=N][,ramp=R]'
     | 'pm:hs=H,tp=T,dir=CHI[,s=S][,n=N][,ramp=R]'; dir is the wave direction relative to the ship (0 head, 90 from
-    port). Returns (hydro.simulation wave spec or None, ramp duration [s])."""
-    from .simulation import IrregularSeaSpec, RegularWaveSpec, relative_wave_direction
+    port). Returns (hydro.timedomain.simulation wave spec or None, ramp duration [s])."""
+    from hydro.timedomain.simulation import IrregularSeaSpec, RegularWaveSpec, relative_wave_direction
 
     text = text.strip()
     if text == "none":
@@ -516,8 +516,8 @@ def cmd_memory(args, out=None):
     """The fluid-memory fit of a table file: the infinite-frequency estimate (Ogilvie fit of A_inf, B_inf, D) and,
     per significant coupling, the order of its state-space model and its fit quality (R2 of the real and imaginary
     parts of K^(omega) and of K(t)), with passivity of the diagonal couplings."""
-    from . import radiation_memory as rm
-    from .tables import load_tables
+    from hydro.timedomain import memory as rm
+    from hydro.tables.table import load_tables
 
     out = out or sys.stdout
     if not 0 < args.r2 < 1:
@@ -540,14 +540,14 @@ def cmd_memory(args, out=None):
 
 def cmd_simulate(args, out=None):
     """Time-domain simulation from a table file (Cummins equation with fluid memory); CSV of the outputs."""
-    from .timedomain import InputError
+    from hydro.timedomain.model import InputError
 
     out = out or sys.stdout
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise CliError(f"--duration must be a positive number of seconds, got {args.duration}")
     if not (math.isfinite(args.dt) and 0 < args.dt <= 1.0):
         raise CliError(f"--dt must lie in (0, 1] s, got {args.dt}")
-    from .simulation import ShipSimulation
+    from hydro.timedomain.simulation import ShipSimulation
 
     drift = float(args.drift_angle)
     spec, ramp = _parse_waves(args.waves, args.heading_deg, args.seed)
@@ -574,7 +574,7 @@ def cmd_simulate(args, out=None):
     for k in range(1, n + 1):
         rows[k] = row(sim.advance_to(k * args.dt))
         if show and k % max(1, n // 50) == 0:
-            from .tables import _progress
+            from hydro.tables.table import _progress
 
             _progress(k, n, "simulate")
     if args.out:
@@ -707,7 +707,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="viscous roll damping model of the S-175 RAOs (default ikeda)")
     d.set_defaults(func=cmd_demo)
 
-    def cmd_fmu_build(args, out=None):  # the FMU adapter (issue 7): fmu/build.py, fmu/README.md
+    def cmd_fmu_build(args, out=None):  # the FMU adapter: fmu/build.py, fmu/README.md
         from fmu.build import cli_build
 
         return cli_build(args, out)

@@ -10,8 +10,8 @@ import os
 
 import numpy as np
 
-from .io_utils import atomic_savefig, atomic_write_csv
-from .section_report import paper_figures_2d
+from hydro.io_utils import atomic_savefig, atomic_write_csv
+from hydro.section.report import paper_figures_2d
 
 AVAILABLE = (2, 3) + tuple(range(6, 16))
 
@@ -106,9 +106,9 @@ def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .hull import load_ship
-    from .seakeeping import Seakeeping
-    from .ship_report import coefficient_columns, coefficient_table
+    from hydro.ship import load_ship
+    from hydro.strip.seakeeping import Seakeeping
+    from hydro.strip.report import coefficient_columns, coefficient_table
 
     os.makedirs(out_dir, exist_ok=True)
     sk = Seakeeping(load_ship("s175"), 0.15, roll_damping=roll_damping, drift=True, workers=workers)

@@ -1,4 +1,4 @@
-"""ROS 2 node publishing the motions of a drifting ship in waves (hydro.simulation.ShipSimulation; no physics here).
+"""ROS 2 node publishing the motions of a drifting ship in waves (hydro.timedomain.simulation.ShipSimulation; no physics here).
 
     ship-motion-node --ros-args -p tables:=out/s175_fn015.npz -p rate_hz:=50.0 -p waves.kind:=jonswap
 
@@ -40,8 +40,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
 
-from hydro.frames import ned_to_enu
-from hydro.simulation import (
+from hydro.timedomain.frames import ned_to_enu
+from hydro.timedomain.simulation import (
     InputError,
     IrregularSeaSpec,
     RegularWaveSpec,
@@ -169,7 +169,7 @@ class ShipMotionNode(Node):
                                                 beta0_deg=p["drift_deg"])
             self.waves, self.ramp_s = self._wave_spec(p), p["waves.ramp_s"]
             self.sim.set_waves(self.waves, ramp_s=self.ramp_s)
-        except (ValueError, OSError) as exc:   # InputError and hydro.tables.TableError are ValueErrors
+        except (ValueError, OSError) as exc:   # InputError and hydro.tables.table.TableError are ValueErrors
             raise NodeConfigError(str(exc)) from None
         self.speed = float(self.sim.tables.speed[self.sim.fn_index])
         self.heading_deg, self.drift_deg, self.yaw_rate = p["heading_deg"], p["drift_deg"], 0.0

@@ -17,8 +17,8 @@ import pytest
 def small_table_path(tmp_path_factory):
     """One small S-175 table (Fn 0.15, lambda/L 0.4-3.0 at 9 frequencies, 13 headings, critical roll damping) for
     the adapter tests (simulation API, FMU, ROS node): built once per test session (~5 s)."""
-    from hydro.hull import load_ship
-    from hydro.tables import build_tables, save_tables
+    from hydro.ship import load_ship
+    from hydro.tables.table import build_tables, save_tables
 
     ship = load_ship("s175")
     lam = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])

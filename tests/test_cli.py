@@ -266,7 +266,7 @@ def test_memory_command_reports_every_coupling(small_table_path, capsys):
     lines = out.strip().splitlines()
     lowest = float(lines[-1].split()[-1])
     assert lowest == pytest.approx(min(min(float(r[2]), float(r[3])) for r in rows), abs=2e-6)
-    assert lowest >= 0.99  # issue 6's goal for every coupling
+    assert lowest >= 0.99  # the fit's documented floor for every coupling
     below = lines[-2].split(": ", 1)[1]
     short = {r[0] for r in rows if min(float(r[2]), float(r[3])) < 0.99999}
     assert (set(below.split(", ")) if below != "none" else set()) == short

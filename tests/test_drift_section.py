@@ -5,11 +5,11 @@ independent direct solution at finite tau (tests/oracles/drift_direct.py)."""
 import numpy as np
 import pytest
 
-from hydro.drift_section import contour_node_values
-from hydro.geometry import lewis_form, rectangle, semicircle
-from hydro.green import (drift_influence_from_nodes, fc_k_derivatives, green_function, green_star,
+from hydro.section.drift_problem import contour_node_values
+from hydro.section.geometry import lewis_form, rectangle, semicircle
+from hydro.section.green import (drift_influence_from_nodes, fc_k_derivatives, green_function, green_star,
                          green_star_appendix_A, green_wave_at_nodes, panel_influence)
-from hydro.section_solver import SectionSolver
+from hydro.section.solver import SectionSolver
 
 try:
     from tests.oracles import drift_direct
@@ -102,7 +102,7 @@ def test_drift_panel_integrals_match_quadrature():
     x, w = np.polynomial.legendre.leggauss(300)
     t = 0.5 * (x + 1)
     ny, nz = p.normals
-    from hydro.green import node_values
+    from hydro.section.green import node_values
 
     for K in (0.3, 1.3, 5.0):
         Gs0, Ds0, Gs1, Ds1 = drift_influence_from_nodes(node_values(py, pz, p, K), p)
@@ -243,7 +243,7 @@ def test_green_identity_expresses_the_tau_force_by_zero_drift_potentials(contour
         errs.append(np.abs(T + T.T - rhs).max() / np.abs(rhs).max())
     assert errs[1] < 2e-3 and errs[1] < errs[0] / 2.5
     # without the waterline terms the identity is violated at O(1)
-    from hydro.drift_section import solve_drift
+    from hydro.section.drift_problem import solve_drift
 
     s = SectionSolver(contour, 60, rho=1.0, g=1.0)
     K = 0.8 / contour.half_breadth

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from hydro.hull import load_ship
-from hydro.seakeeping import Seakeeping
-from hydro.strip import transverse_wave_number
-from hydro.tables import TableError, build_tables, load_tables, save_tables
+from hydro.ship import load_ship
+from hydro.strip.seakeeping import Seakeeping
+from hydro.strip.strip_theory import transverse_wave_number
+from hydro.tables.table import TableError, build_tables, load_tables, save_tables
 
 DRIFTS = (5.0, 0.0, -5.0, -10.0)
 
@@ -90,8 +90,8 @@ def check_frequency_part_of_h_tau(sk, dm, w, nu0, rtol=2e-3):
     """The nu0 part of H_tau, H(nu0) - H(0), against (g/omega_e0) nu0 dZ/domega by central differences of the
     zero-drift impedance Z(omega) = -omega^2 (M + A) + i omega B of the strip model (signed omega: A, B at |omega|).
     Returns H(0) (the current part)."""
-    from hydro.motions import mass_matrix
-    from hydro.strip import StripModel
+    from hydro.strip.motions import mass_matrix
+    from hydro.strip.strip_theory import StripModel
 
     _, _, H = dm.radiation(w, nu0)
     _, _, H0 = dm.radiation(w, np.zeros(w.size))

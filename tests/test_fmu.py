@@ -19,8 +19,8 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error)
 
-from hydro.simulation import IrregularSeaSpec, RegularWaveSpec, ShipSimulation  # noqa: E402
-from hydro.tables import TableError  # noqa: E402
+from hydro.timedomain.simulation import IrregularSeaSpec, RegularWaveSpec, ShipSimulation  # noqa: E402
+from hydro.tables.table import TableError  # noqa: E402
 
 OUTPUTS = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r", "wave_elevation"]
 REAL_INPUTS = ["drift_angle", "heading", "wave_amplitude", "wave_period", "wave_direction", "wave_hs", "wave_tp",

@@ -1,5 +1,5 @@
 """Following waves overtaken by the ship (omega_e < 0): the frequency-domain results through the conjugate problem
-(hydro.strip.following_sea_map, docs/theory/strip_theory.md "Following seas"), checked by methods that do not use
+(hydro.strip.strip_theory.following_sea_map, docs/theory/strip_theory.md "Following seas"), checked by methods that do not use
 the mapping: the Froude-Krylov force at zero speed (it does not depend on the speed), the Haskind path against the
 direct-scattering path, finite differences of the signed-frequency impedance, and the time-domain model."""
 
@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from hydro.hull import load_ship
-from hydro.seakeeping import Seakeeping
-from hydro.strip import StripModel, following_sea_map, transverse_wave_number
+from hydro.ship import load_ship
+from hydro.strip.seakeeping import Seakeeping
+from hydro.strip.strip_theory import StripModel, following_sea_map, transverse_wave_number
 
 FN = 0.3  # U = 12.4 m/s: g/U = 0.79 rad/s, following waves shorter than lambda/L = 2 pi Fn^2 = 0.57 are overtaken
 
@@ -101,9 +101,9 @@ def test_time_domain_follows_a_wave_overtaken_by_the_ship(tmp_path):
     """Regular following waves with omega_e0 < 0 (the ship overtakes them): after transients the time-domain
     amplitude of every significant DOF equals the tables' RAO within 1 % (single-frequency memory, so the check is
     on the signed encounter frequency of the excitation, the phases and the conjugate table entries)."""
-    from hydro.tables import build_tables, load_tables, save_tables
-    from hydro.timedomain import ShipMotionModel
-    from hydro.waves import RegularWave
+    from hydro.tables.table import build_tables, load_tables, save_tables
+    from hydro.timedomain.model import ShipMotionModel
+    from hydro.timedomain.waves import RegularWave
 
     from test_timedomain import _single_frequency_memory, _steady_amplitude
 

@@ -1,11 +1,11 @@
-"""hydro.frames: NED/FRD -> REP 103 ENU/FLU, checked against rotation matrices built independently."""
+"""hydro.timedomain.frames: NED/FRD -> REP 103 ENU/FLU, checked against rotation matrices built independently."""
 
 import math
 
 import numpy as np
 import pytest
 
-from hydro.frames import (FRD_TO_FLU, NED_TO_ENU, euler_from_quaternion, ned_to_enu, quaternion_from_euler,
+from hydro.timedomain.frames import (FRD_TO_FLU, NED_TO_ENU, euler_from_quaternion, ned_to_enu, quaternion_from_euler,
                           rotation_ned_frd)
 
 

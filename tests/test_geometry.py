@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hydro.geometry import GeometryError, SectionContour, lewis_form, read_contour_csv, rectangle, semicircle
+from hydro.section.geometry import GeometryError, SectionContour, lewis_form, read_contour_csv, rectangle, semicircle
 
 
 def test_semicircle_area_and_centroid():

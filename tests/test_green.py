@@ -6,8 +6,8 @@ import pytest
 from scipy import integrate
 from scipy.special import exp1
 
-from hydro.geometry import semicircle, rectangle
-from hydro.green import green_function, green_gradient, panel_influence, wave_function_S
+from hydro.section.geometry import semicircle, rectangle
+from hydro.section.green import green_function, green_gradient, panel_influence, wave_function_S
 
 RNG = np.random.default_rng(20261213)
 

@@ -7,16 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hydro.geometry import GeometryError, SectionContour
-from hydro.hull import (
-    Hull,
-    ShipFileError,
-    kxx_from_roll_period,
-    load_ship,
-    read_offsets_csv,
-    read_ship_file,
-    restoring_matrix,
-)
+from hydro.section.geometry import GeometryError, SectionContour
+from hydro.ship import ShipFileError, load_ship
+from hydro.ship.hull import Hull
+from hydro.ship.hydrostatics import kxx_from_roll_period, restoring_matrix
+from hydro.ship.offsets import read_offsets_csv
+from hydro.ship.shipfile import read_ship_file
 
 DATA = Path(__file__).resolve().parents[1] / "hydro" / "data"
 S175_CSV = DATA / "s175_offsets.csv"

@@ -1,4 +1,4 @@
-"""Fluid-memory models (hydro.radiation_memory): a synthetic system with a known rational memory, the S-175 strip
+"""Fluid-memory models (hydro.timedomain.memory): a synthetic system with a known rational memory, the S-175 strip
 theory at Fn 0.15, and the exact discretisation. docs/theory/radiation_memory.md."""
 
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from hydro import radiation_memory as rm
-from hydro.radiation_memory import (MODES, TAPER_FRACTION, convolution_memory, discretise,
+from hydro.timedomain import memory as rm
+from hydro.timedomain.memory import (MODES, TAPER_FRACTION, convolution_memory, discretise,
                                     estimate_infinite_frequency, fit_state_space, ogilvie_added_mass,
                                     retardation_functions)
 
@@ -167,8 +167,8 @@ MATTER = [("heave", "heave"), ("pitch", "pitch"), ("heave", "pitch"), ("pitch", 
 
 @pytest.fixture(scope="module")
 def s175():
-    from hydro.hull import load_ship
-    from hydro.tables import build_tables
+    from hydro.ship import load_ship
+    from hydro.tables.table import build_tables
 
     d = build_tables(load_ship("s175"), [0.15], np.array([0.4, 0.8]), [0.0, 90.0], roll_damping="critical",
                      progress=None)

@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hydro import roll_damping as rd
-from hydro.roll_damping import (BilgeKeel, RollDampingShip, RollSection, bilge_keel_damping,
+from hydro.ship import roll_damping as rd
+from hydro.ship.roll_damping import (BilgeKeel, RollDampingShip, RollSection, bilge_keel_damping,
                                 bilge_keel_pressure_integrals, bilge_radius, eddy_coefficient, eddy_damping,
                                 eddy_quadratic_coefficient, eddy_speed_factor, equivalent_linear_coefficient,
                                 equivalent_linear_damping, fraction_of_critical, friction_damping, friction_radius,
@@ -239,7 +239,7 @@ def test_bilge_radius_reproduces_the_section_area(b, d, sigma):
 
 
 def test_section_from_contour():
-    from hydro.geometry import lewis_form, rectangle
+    from hydro.section.geometry import lewis_form, rectangle
     sec = rd.section_from_contour(lewis_form(25.4, 9.5, 0.90), x=3.0, dx=8.75)
     assert (sec.half_breadth, sec.draft, sec.x, sec.dx) == pytest.approx((12.7, 9.5, 3.0, 8.75), rel=1e-5)
     assert sec.sigma == pytest.approx(0.90, rel=1e-4)
@@ -647,8 +647,8 @@ def test_s175_zero_speed_viscous_damping_against_kawahara_2009():
 def s175_wave_damping(og=0.25, omega=S175_OMEGA):
     """Zero-speed wave-radiation roll damping by strip summation of the project's 2D solver on Lewis sections
     (the ellipse sigma = pi/4 where no Lewis form of the strip exists: bulb and skeg stations)."""
-    from hydro.geometry import GeometryError, lewis_form
-    from hydro.section_solver import SectionSolver
+    from hydro.section.geometry import GeometryError, lewis_form
+    from hydro.section.solver import SectionSolver
     tot = 0.0
     for s in s175_sections():
         try:

@@ -1,4 +1,4 @@
-"""The ROS 2 node (ros2_node/node.py) as a separate process, its MCAP log and the replay (issue 8).
+"""The ROS 2 node (ros2_node/node.py) as a separate process, its MCAP log and the replay.
 
 Each test uses its own ROS domain (61-65) with localhost-only discovery, and waits for a matched publisher or
 subscription before it judges anything. The pose comparison against a native ShipSimulation is to 1e-9 (m, rad,
@@ -30,8 +30,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
-from hydro.frames import ned_to_enu
-from hydro.simulation import ShipSimulation
+from hydro.timedomain.frames import ned_to_enu
+from hydro.timedomain.simulation import ShipSimulation
 from ros2_node.mcap_log import read_log
 from ros2_node.node import EVENTS_QOS, run_demo, spec_from_json
 

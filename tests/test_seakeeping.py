@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from hydro.hull import load_ship
-from hydro.seakeeping import Seakeeping
+from hydro.ship import load_ship
+from hydro.strip.seakeeping import Seakeeping
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +72,7 @@ def test_bad_froude_number():
 
 
 def test_ikeda_default_gives_a_roll_peak_near_17_2_s():
-    """Issue 4: with the default viscous roll damping (Ikeda, 5 deg) the S-175 at Fn 0.15 has its beam-sea roll
+    """With the default viscous roll damping (Ikeda, 5 deg) the S-175 at Fn 0.15 has its beam-sea roll
     peak within 2 % of T_phi = 17.2 s and a finite peak (damping ratio 1-5 % of critical)."""
     sk = Seakeeping(load_ship("s175"), 0.15)
     lam = np.linspace(1.5, 3.5, 161) * sk.ship.lpp
@@ -80,8 +80,8 @@ def test_ikeda_default_gives_a_roll_peak_near_17_2_s():
     r = sk.rao(om, math.pi / 2).nondimensional_amplitudes()
     T_peak = 2 * math.pi / om[np.argmax(r[:, 2])]
     assert abs(T_peak / 17.2 - 1) < 0.02
-    from hydro.motions import mass_matrix
-    from hydro.strip import StripModel
+    from hydro.strip.motions import mass_matrix
+    from hydro.strip.strip_theory import StripModel
 
     wn = sk.roll_natural_frequency()
     A, B = StripModel(sk.database, sk.U).radiation(np.array([wn]))

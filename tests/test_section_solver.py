@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from hydro.geometry import SectionContour, lewis_form, rectangle, semicircle
-from hydro.section_solver import SectionSolver
+from hydro.section.geometry import SectionContour, lewis_form, rectangle, semicircle
+from hydro.section.solver import SectionSolver
 
 
 def bulb_section():

@@ -1,4 +1,4 @@
-"""hydro.simulation.ShipSimulation: the adapters' API (any step length, checked inputs that leave the state
+"""hydro.timedomain.simulation.ShipSimulation: the adapters' API (any step length, checked inputs that leave the state
 untouched when refused, sea-state cross-fades, reset, the shared fit cache)."""
 
 import math
@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from hydro.simulation import (InputError, IrregularSeaSpec, RegularWaveSpec, ShipSimulation, load_model_data,
+from hydro.timedomain.simulation import (InputError, IrregularSeaSpec, RegularWaveSpec, ShipSimulation, load_model_data,
                               relative_wave_direction)
-from hydro.tables import TableError
+from hydro.tables.table import TableError
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,4 @@
-"""Tests of hydro.special.exp1_scaled, E(u) = exp(u) E1(u), against mpmath.
+"""Tests of hydro.section.special.exp1_scaled, E(u) = exp(u) E1(u), against mpmath.
 
 Run:  PYTHONPATH=. python3 -m pytest -q tests/test_special.py
 """
@@ -13,8 +13,8 @@ import pytest
 
 mp = pytest.importorskip("mpmath")
 
-from hydro import special
-from hydro.special import exp1_scaled
+from hydro.section import special
+from hydro.section.special import exp1_scaled
 
 #: The requirement is 1e-12.  The implementation is held to 1e-14 (its measured
 #: worst case is 3.3e-15) so that accuracy regressions show up here.

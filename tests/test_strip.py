@@ -4,10 +4,10 @@ reversal, the STF closed forms, long-wave limits, head-sea lateral motions, inte
 import numpy as np
 import pytest
 
-from hydro.geometry import SectionContour
-from hydro.motions import RigidBody, solve_motions
-from hydro.section_solver import SectionSolver
-from hydro.strip import SectionDatabase, StripModel, StripSections
+from hydro.section.geometry import SectionContour
+from hydro.strip.motions import RigidBody, solve_motions
+from hydro.section.solver import SectionSolver
+from hydro.strip.strip_theory import SectionDatabase, StripModel, StripSections
 
 RHO, G = 1025.0, 9.81
 L, BEAM, T = 100.0, 12.0, 5.0

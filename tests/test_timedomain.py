@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from hydro.hull import load_ship
-from hydro.tables import build_tables, load_tables, save_tables
-from hydro.timedomain import InputError, MemoryModel, ShipMotionModel, foh_discretisation
-from hydro.waves import RegularWave
+from hydro.ship import load_ship
+from hydro.tables.table import build_tables, load_tables, save_tables
+from hydro.timedomain.model import InputError, MemoryModel, ShipMotionModel, foh_discretisation
+from hydro.timedomain.waves import RegularWave
 
 
 @pytest.fixture(scope="module")
@@ -185,7 +185,7 @@ def test_irregular_sea_statistics_match_the_spectral_prediction(dense_tables):
     (the discrete form of int |RAO|^2 S d omega) within 5 %."""
     from scipy.interpolate import CubicSpline
 
-    from hydro.waves import IrregularSea
+    from hydro.timedomain.waves import IrregularSea
 
     t = dense_tables
     mem = MemoryModel.from_tables(t)
@@ -216,7 +216,7 @@ def test_short_crested_sea_statistics_match_the_spectral_prediction(dense_tables
     is nearly twice the long-crested one, so the check sees the directions."""
     from scipy.interpolate import CubicSpline
 
-    from hydro.waves import IrregularSea
+    from hydro.timedomain.waves import IrregularSea
 
     t = dense_tables
     model = ShipMotionModel(t, MemoryModel.from_tables(t), dt=0.1)
@@ -248,7 +248,7 @@ def test_short_crested_sea_statistics_match_the_spectral_prediction(dense_tables
 
 def test_block_run_equals_stepping(tables):
     """run(n) (vectorised excitation, modal recursion) gives the same trajectory as n calls of step()."""
-    from hydro.waves import IrregularSea
+    from hydro.timedomain.waves import IrregularSea
 
     mem = _single_frequency_memory(tables, 0.6)
 

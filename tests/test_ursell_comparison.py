@@ -4,8 +4,8 @@ converged to ~1e-10; tested in tests/test_ursell_oracle.py)."""
 
 import numpy as np
 
-from hydro.geometry import semicircle
-from hydro.section_solver import SectionSolver
+from hydro.section.geometry import semicircle
+from hydro.section.solver import SectionSolver
 from hydro.verification import ursell
 
 
@@ -29,7 +29,7 @@ KR_HIGH = np.round(np.arange(3.05, 5.0001, 0.05), 10)
 
 
 def test_default_discretisation_within_half_a_percent_up_to_kr3():
-    """Issue 2: at the default 40 panels within 0.5 % for K R = 0.05-3.0 (through the irregular frequency 1.82)."""
+    """At the default 40 panels within 0.5 % for K R = 0.05-3.0 (through the irregular frequency 1.82)."""
     err = _errors(40, KR_LOW)
     for k, e in err.items():
         assert e.max() < 5e-3, (k, KR_LOW[np.argmax(e)], e.max())

@@ -10,8 +10,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hydro.hull import load_ship
-from hydro.seakeeping import Seakeeping
+from hydro.ship import load_ship
+from hydro.strip.seakeeping import Seakeeping
 
 # omega [rad/s], lambda/L, then (heave/za, pitch/(k za)) at Fn 0, 0.186, 0.248 (head seas), VERES table A1
 HEAD = np.array([

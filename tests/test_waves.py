@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import integrate, signal, special
 
-from hydro import waves as W
+from hydro.timedomain import waves as W
 
 HS, TP = 4.0, 10.0
 DT, T3H = 0.5, 3 * 3600.0
@@ -248,7 +248,7 @@ def test_ship_frame_elevation_is_the_strip_theory_wave(psi0, chi, frame):
     """zeta = Re[a e^{i eps} e^{i(omega t + k(X0 cos mu + Y0 sin mu))} e^{i(k x cos chi - k y sin chi)}],
     chi = mu - psi0 (frame "ccw") or psi0 - mu (frame "ned", compass angles), and the y factor is e^{i nu0 y} with the
     strip theory's nu0 = transverse_wave_number(k, chi)."""
-    from hydro.strip import transverse_wave_number
+    from hydro.strip.strip_theory import transverse_wave_number
 
     a, T, eps = 1.3, 7.0, 0.4
     mu_deg = psi0 + chi if frame == "ccw" else psi0 - chi

@@ -33,10 +33,11 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from threadpoolctl import threadpool_limits
 
-from .geometry import SectionContour
-from .section_solver import SectionSolver
+from hydro.constants import MODES  # noqa: F401  (re-exported)
+from hydro.section.geometry import SectionContour
+from hydro.section.solver import SectionSolver
 
-__all__ = ["MODES_3D", "StripSections", "SectionDatabase", "StripModel", "panels_for_section",
+__all__ = ["MODES", "StripSections", "SectionDatabase", "StripModel", "panels_for_section",
            "transverse_wave_number", "section_displacement_map", "section_velocity_matrix"]
 
 
@@ -90,7 +91,7 @@ def transverse_wave_number(nu, chi):
     """
     return -np.asarray(nu, float) * np.sin(chi)
 
-MODES_3D = ("sway", "heave", "roll", "pitch", "yaw")
+
 # force mode J -> 2D mode i and lever L(x) = l0 + l1 x
 _FORCE_MAP = [(0, 1.0, 0.0), (1, 1.0, 0.0), (2, 1.0, 0.0), (1, 0.0, -1.0), (0, 0.0, 1.0)]
 

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from .io_utils import atomic_savefig
-from .strip import MODES_3D
+from hydro.io_utils import atomic_savefig
+from hydro.strip.strip_theory import MODES
 
 RAO_ORDER = ("heave", "pitch", "sway", "roll", "yaw")
 
@@ -39,7 +39,7 @@ def rao_table(sk, headings_deg, lambda_over_l):
         for k in range(lam.size):
             row = [h, lam[k] / L, omega[k], r.omega_e[k]]
             for m in RAO_ORDER:
-                j = MODES_3D.index(m)
+                j = MODES.index(m)
                 row += [amp[k, j], ph[k, j]]
             rows.append(row)
     return np.array(rows)
@@ -62,7 +62,7 @@ def drift_rao_table(motions_source, headings_deg, lambda_over_l, drifts_deg, lpp
             for k in range(lam.size):
                 row = [b, h, lam[k] / lpp, omega[k], r.omega_e0[k] + r.tau_per_v0[k] * 0]
                 for m in RAO_ORDER:
-                    j = MODES_3D.index(m)
+                    j = MODES.index(m)
                     row += [amp[k, j], ph[k, j]]
                 rows.append(row)
     return np.array(rows)
@@ -70,9 +70,9 @@ def drift_rao_table(motions_source, headings_deg, lambda_over_l, drifts_deg, lpp
 
 def coefficient_columns():
     cols = ["heading_deg", "nu_l", "lambda_over_l", "omega", "omega_e"]
-    for m in MODES_3D:
+    for m in MODES:
         cols += [f"a_{m}", f"b_{m}"]
-    for m in MODES_3D:
+    for m in MODES:
         cols += [f"f_{m}_amp", f"f_{m}_phase_deg"]
     return cols
 
@@ -96,7 +96,7 @@ def coefficient_table(sk, headings_deg, nu_l, drifts_deg=None):
     sa, sb, sf = coefficient_scales(L, g, ship.rho, ship.hydrostatics.volume)
     rows = []
     if drifts_deg is not None:
-        from .strip import transverse_wave_number
+        from hydro.strip.strip_theory import transverse_wave_number
 
         dm = sk.drift_model()
         for h in headings_deg:

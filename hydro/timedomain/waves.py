@@ -44,12 +44,14 @@ from functools import lru_cache
 import numpy as np
 from scipy import integrate, special
 
+from hydro.constants import G_STD
+
 __all__ = ["G", "jonswap", "jonswap_dnv_factor", "pierson_moskowitz", "spreading_cos2s", "spreading_cdf",
            "spreading_ppf", "WaveComponents", "SeaState", "RegularWave", "IrregularSea", "CrossFade", "elevation",
            "elevation_at_ship", "encounter_frequency", "relative_direction", "body_to_earth", "earth_to_body",
            "straight_course", "ramp", "ramp_derivative"]
 
-G = 9.81  # [m/s^2], the project's standard gravity (hull.G_STD)
+G = G_STD  # [m/s^2]
 
 # --------------------------------------------------------------------------------------------------------------
 # input checks

@@ -1,19 +1,19 @@
 """The adapters' API: one time-domain simulation of a ship from a table file, with the inputs co-simulation and
 ROS users set (drift angle, heading, sea state), checked against the table, and the outputs in NED (the model's)
-or ENU (REP 103, hydro.frames). The CLI (`hydro simulate`), the FMU (fmu/) and the ROS 2 node (ros2_node/) all drive
+or ENU (REP 103, hydro.timedomain.frames). The CLI (`hydro simulate`), the FMU (fmu/) and the ROS 2 node (ros2_node/) all drive
 this class; none of them holds physics of its own.
 
     sim = ShipSimulation.from_file("s175_fn015.npz", dt=0.05, heading_deg=0.0)
     sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=90.0), ramp_s=30.0)
     sim.set_drift(-5.0)
     sim.advance_to(10.0)
-    sim.outputs()          # hydro.timedomain.ModelOutputs (NED position, FRD Euler angles and body velocities)
-    sim.enu()              # hydro.frames.EnuPose (REP 103)
+    sim.outputs()          # hydro.timedomain.model.ModelOutputs (NED position, FRD Euler angles and body velocities)
+    sim.enu()              # hydro.timedomain.frames.EnuPose (REP 103)
 
 Wave directions here are compass directions the waves come FROM, in degrees clockwise from north (NED), as in
-hydro.waves and the model; `relative_wave_direction` converts the tables' relative angle chi (0 head seas, 90 from
+hydro.timedomain.waves and the model; `relative_wave_direction` converts the tables' relative angle chi (0 head seas, 90 from
 port) for a heading: mu = psi0 - chi. A change of sea state during a run cross-fades the old sea into the new one
-over `ramp_s` seconds (variance monotone, hydro.waves.CrossFade); the first sea state is ramped up from calm.
+over `ramp_s` seconds (variance monotone, hydro.timedomain.waves.CrossFade); the first sea state is ramped up from calm.
 """
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import waves as W
-from .frames import EnuPose, ned_to_enu
-from .timedomain import InputError, MemoryModel, ModelOutputs, ShipMotionModel
-from .timedomain import check_finite as _finite
+from hydro.timedomain import waves as W
+from hydro.timedomain.frames import EnuPose, ned_to_enu
+from hydro.timedomain.model import InputError, MemoryModel, ModelOutputs, ShipMotionModel
+from hydro.timedomain.model import check_finite as _finite
 
 __all__ = ["ShipSimulation", "RegularWaveSpec", "IrregularSeaSpec", "InputError", "relative_wave_direction",
            "load_model_data"]
@@ -82,8 +82,8 @@ _CACHE_LOCK = threading.Lock()
 def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) -> _ModelData:
     """The tables of a file and the fluid-memory fit to them, cached per (file content, fn, target): every user in
     the process shares one fit - FMU instances (each host extracts its FMU, table included, to a folder of its own),
-    resets, node restarts, the CLI. Raises hydro.tables.TableError for a missing or malformed file."""
-    from .tables import TableError, load_tables
+    resets, node restarts, the CLI. Raises hydro.tables.table.TableError for a missing or malformed file."""
+    from hydro.tables.table import TableError, load_tables
 
     digest = hashlib.sha256()
     try:
@@ -126,7 +126,7 @@ class ShipSimulation:
                                      heading_deg=_finite("heading_deg", self.heading_deg),
                                      beta0_deg=_finite("beta0_deg", self.beta0_deg),
                                      north=_finite("north", self.north), east=_finite("east", self.east))
-        self._sea = None          # the hydro.waves sea state driving the model
+        self._sea = None          # the hydro.timedomain.waves sea state driving the model
         self._fade_end = None     # end time of a running cross-fade
         self._fade_after = None
         self.spec = None          # the last accepted wave spec

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .section_solver import MODES, SectionSolver
+from hydro.section.solver import MODES, SectionSolver
 
 BASE_COLUMNS = ["kr", "omega_nd", "a_sway", "b_sway", "a_heave", "b_heave", "a_roll", "b_roll",
                 "a_sway_roll", "b_sway_roll"]
@@ -68,7 +68,7 @@ def paper_figures_2d(n_panels=50, rho=1025.0, g=9.81):
     Returns dict of arrays: omega_nd, the (n_omega, 3, 3) a1, b1, a_tau, b_tau, and fn.
     (The paper's 2D indices 1, 2 are sway, heave: A11 = a_sway_sway, A22 = a_heave_heave.)
     """
-    from .geometry import semicircle
+    from hydro.section.geometry import semicircle
 
     solver = SectionSolver(semicircle(1.0), n_panels=n_panels, rho=rho, g=g)
     omega_nd = np.round(np.arange(0.05, 2.0001, 0.025), 10)

@@ -1,6 +1,6 @@
 """Frame conversions, in one place: the model's NED/FRD outputs to ROS REP 103 (ENU earth, FLU body).
 
-The model (hydro.timedomain) reports, as the Open Simulation Platform's vessel models do:
+The model (hydro.timedomain.model) reports, as the Open Simulation Platform's vessel models do:
   - position in the earth frame NED: north, east, down [m];
   - attitude as Euler angles (roll phi, pitch theta, yaw psi) [rad] of the body frame FRD (x forward, y starboard,
     z down) relative to NED, in the z-y-x order: R_ned_frd = Rz(psi) Ry(theta) Rx(phi);

@@ -6,7 +6,7 @@ irregular waves through the frequency-domain tables, with drift angle, heading a
 
 q = (sway, heave, roll, pitch, yaw) of the wave-induced motion about the mean course (ship axes of the tables:
 x forward, y starboard, z down, origin on the waterline at the LCB). The memory (A_r, B_r, C_r) comes from
-hydro.radiation_memory fitted to the table's zero-drift A(omega), B(omega) on the encounter-frequency grid.
+hydro.timedomain.memory fitted to the table's zero-drift A(omega), B(omega) on the encounter-frequency grid.
 The excitation of every wave component k (amplitude a_k, frequency omega_k, direction relative to the ship chi_k,
 phase eps_k) is Re[a_k F(omega_k, chi_k; beta0) e^{i(omega_e,k t + eps_k)}] with F = F1 + tau F_tau from the tables
 and the true encounter frequency omega_e = omega + nu U cos chi + nu0 V0 (nu0 = -nu sin chi, V0 = -U beta0): the
@@ -27,12 +27,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 from scipy.signal import lfilter  # imported here, not in run(): scipy.signal's first import takes ~0.3 s
+
+from hydro.timedomain.memory import build_memory, hold_discretisation
 
 __all__ = ["ShipMotionModel", "ModelOutputs", "InputError", "check_finite", "foh_discretisation"]
 
-MODES = ("sway", "heave", "roll", "pitch", "yaw")
 _MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0])  # y -> -y: sway, roll, yaw change sign
 
 
@@ -51,21 +51,9 @@ def check_finite(name: str, value) -> float:
 
 
 def foh_discretisation(Ac: np.ndarray, Bc: np.ndarray, dt: float):
-    """Exact discretisation of sd = Ac s + Bc u with u linear over the step (first-order hold):
-    s_{n+1} = Phi s_n + G0 u_n + G1 u_{n+1}. Uses the exponential of the block matrix [[Ac, Bc, 0], [0, 0, I/dt],
-    [0, 0, 0]] (Van Loan)."""
-    n, m = Bc.shape
-    E = np.zeros((n + 2 * m, n + 2 * m))
-    E[:n, :n] = Ac * dt
-    E[:n, n:n + m] = Bc * dt
-    E[n:n + m, n + m:] = np.eye(m)
-    X = sla.expm(E)
-    Phi = X[:n, :n]
-    P1 = X[:n, n:n + m]
-    P2 = X[:n, n + m:]
-    G1 = P2
-    G0 = P1 - P2
-    return Phi, G0, G1
+    """Exact first-order-hold discretisation of sd = Ac s + Bc u: s_{n+1} = Phi s_n + G0 u_n + G1 u_{n+1}
+    (hydro.timedomain.memory.hold_discretisation)."""
+    return hold_discretisation(Ac, Bc, dt, "foh")
 
 
 @dataclass
@@ -295,7 +283,7 @@ class ShipMotionModel:
 
     # ------------------------------------------------------------------ inputs
     def set_sea_state(self, components):
-        """Wave components (hydro.waves.WaveComponents, earth frame, 'comes from' compass directions) or None."""
+        """Wave components (hydro.timedomain.waves.WaveComponents, earth frame, 'comes from' compass directions) or None."""
         self._force_cache = None
         self._gain_cache = None
         if components is not None and len(components) > 0:
@@ -315,7 +303,7 @@ class ShipMotionModel:
         self._F_prev = self._excitation_force()
 
     def set_sea_state_with_ramp(self, sea):
-        """A hydro.waves sea state (RegularWave, IrregularSea, CrossFade) or None; its ramp gain is applied at run
+        """A hydro.timedomain.waves sea state (RegularWave, IrregularSea, CrossFade) or None; its ramp gain is applied at run
         time through the component gains."""
         self._sea = sea
         self.set_sea_state(None if sea is None else sea.components)
@@ -522,13 +510,9 @@ class MemoryModel:
         Default accuracy R2 >= 0.99999 per coupling (order <= 20): the RAO of sway and yaw, whose impedance is small
         at low encounter frequency (no restoring), needs the couplings to ~0.1 %; at R2 0.9995 the sway-yaw
         coupling's 0.6 % error put the beam-sea yaw 18 % off at lambda/L 2.6 (docs/theory/timedomain.md section 4)."""
-        from . import radiation_memory as rm
-
         w = tables.omega_grid
-        A = tables.A_grid[fn_index]
-        B = tables.B_grid[fn_index]
-        est = rm.estimate_infinite_frequency(w, A, B, A_inf_hint=tables.A_inf[fn_index])
-        ss = rm.fit_state_space(w, A, B, est.A_inf, est.B_inf, D=est.D, r2_target=r2_target, max_order=max_order)
+        ss = build_memory(w, tables.A_grid[fn_index], tables.B_grid[fn_index], A_inf_hint=tables.A_inf[fn_index],
+                          r2_target=r2_target, max_order=max_order)
         return cls(A_inf=ss.A_inf, B_inf=ss.B_inf, C_speed=ss.C_speed, Ar=ss.Ar, Br=ss.Br, Cr=ss.Cr,
                    report=ss.table())
 

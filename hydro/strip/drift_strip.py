@@ -31,9 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .motions import RigidBody, mass_matrix
-from .section_solver import SectionSolver
-from .strip import (_FORCE_MAP, SectionDatabase, check_encounter_range, following_sea_map, parallel_map,
+from hydro.strip.motions import RigidBody, mass_matrix
+from hydro.section.solver import SectionSolver
+from hydro.strip.strip_theory import (_FORCE_MAP, SectionDatabase, check_encounter_range, following_sea_map, parallel_map,
                     section_displacement_map, section_velocity_matrix, transverse_wave_number)
 
 __all__ = ["DriftStripModel", "DriftMotions", "lagrange_stencil", "drift_credibility"]

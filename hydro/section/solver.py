@@ -32,9 +32,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
-from .geometry import Panels, SectionContour
-from .drift_section import DriftSectionResult, solve_drift
-from .green import (NodeValues, node_values, panel_influence, rankine_influence, wave_influence_from_nodes)
+from hydro.section.geometry import Panels, SectionContour
+from hydro.section.drift_problem import DriftSectionResult, solve_drift
+from hydro.section.green import (NodeValues, node_values, panel_influence, rankine_influence, wave_influence_from_nodes)
 
 __all__ = ["SectionSolver", "SectionResult", "MODES"]
 
@@ -318,16 +318,3 @@ class _LeastSquares:
             if nb > 0:
                 res = max(res, float(np.linalg.norm(self.A[k][:h] @ part - bb[:h]) / nb))
         return res
-
-
-def nondimensional(result: SectionResult, half_breadth: float) -> dict:
-    """Coefficients in the paper's Fig. 2 normalisation: a/(rho (2b)^p), b/(rho omega (2b)^p).
-
-    p = 2 for sway/heave, 3 for sway-roll, 4 for roll (b = waterline half-breadth, the radius for a semicircle).
-    """
-    B2 = 2.0 * half_breadth
-    p = np.array([[2, 2, 3], [2, 2, 3], [3, 3, 4]])
-    a = result.added_mass / (result.rho * B2**p)
-    b = result.damping / (result.rho * result.omega * B2**p)
-    return {"a": a, "b": b, "omega_nd": result.omega * np.sqrt(half_breadth / result.g),
-            "kr": result.K * half_breadth}

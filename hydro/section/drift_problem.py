@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .green import drift_influence_from_nodes, green_wave_at_nodes
+from hydro.section.green import drift_influence_from_nodes, green_wave_at_nodes
 
 __all__ = ["DriftSectionResult", "solve_drift", "contour_node_values", "tangential_y_derivative"]
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 try:  # fast vectorised scaled E1 (hydro/special.py); scipy as the reference fallback
-    from .special import exp1_scaled as _exp1_scaled
+    from hydro.section.special import exp1_scaled as _exp1_scaled
 except ImportError:  # pragma: no cover - only while special.py is absent
     from scipy.special import exp1 as _scipy_exp1
 

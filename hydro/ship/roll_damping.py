@@ -128,7 +128,7 @@ class RollSection:
 
 
 def section_from_contour(contour, x: float, dx: float, bilge_radius: float | None = None) -> RollSection:
-    """A :class:`RollSection` from a ``hydro.geometry.SectionContour`` (z down from the waterline): draft = lowest
+    """A :class:`RollSection` from a ``hydro.section.geometry.SectionContour`` (z down from the waterline): draft = lowest
     point, sigma = area / (2 b d). b is the waterline half-breadth, or the largest half-breadth where the section is
     wider below the waterline (a bulb: sigma would exceed 1, and no Lewis form represents it)."""
     fy, _ = contour.full_polyline()

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import __version__
+from hydro import __version__
 
 FORMAT = "hydro-drift-tables"
 FORMAT_VERSION = 1
@@ -63,9 +63,9 @@ def _progress(done, total, what, stream="stderr"):
 
 def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), roll_damping="ikeda",
                  workers=None, progress="stderr", omega_grid_n: int = 96):
-    """Compute the tables for a ship (hydro.hull.Ship). Returns a dict of arrays (see the module docstring)."""
-    from .seakeeping import Seakeeping
-    from .strip import StripModel, transverse_wave_number
+    """Compute the tables for a ship (hydro.ship.Ship). Returns a dict of arrays (see the module docstring)."""
+    from hydro.strip.seakeeping import Seakeeping
+    from hydro.strip.strip_theory import StripModel, transverse_wave_number
 
     fns = np.atleast_1d(np.asarray(fns, float))
     omega = np.atleast_1d(np.asarray(omega, float))
@@ -138,7 +138,7 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
 def _infinite_frequency_added_mass(db, U):
     """A(inf) of the strip theory: the sectional a(inf) integrated with the zero-speed pattern (the speed terms of
     A vanish like 1/omega^2)."""
-    from .strip import _FORCE_MAP, section_displacement_map
+    from hydro.strip.strip_theory import _FORCE_MAP, section_displacement_map
 
     x, wts = db.sections.x, db.sections.weights
     aT = np.einsum("sik,skj->sij", db.added_mass_inf, section_displacement_map(x))

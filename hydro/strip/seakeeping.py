@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .hull import Ship
-from .motions import MotionResult, RigidBody, solve_motions
-from .strip import SectionDatabase, StripModel, StripSections
+from hydro.ship import Ship
+from hydro.strip.motions import MotionResult, RigidBody, solve_motions
+from hydro.strip.strip_theory import SectionDatabase, StripModel, StripSections
 
 __all__ = ["Seakeeping", "default_frequency_grid", "ROLL_DAMPING_MODELS"]
 
@@ -91,7 +91,7 @@ class Seakeeping:
 
     def roll_natural_frequency(self) -> float:
         """Uncoupled undamped roll natural frequency (fixed point of w^2 = C44/(M44 + A44(w)), zero speed)."""
-        from .motions import mass_matrix
+        from hydro.strip.motions import mass_matrix
 
         M44 = mass_matrix(self.body)[2, 2]
         w = math.sqrt(self.C[2, 2] / M44)
@@ -113,7 +113,7 @@ class Seakeeping:
         if self.roll_damping == "none":
             return Bv
         if self.roll_damping == "critical":
-            from .motions import mass_matrix
+            from hydro.strip.motions import mass_matrix
 
             wn = self.roll_natural_frequency()
             A, _ = StripModel(self.database, 0.0).radiation(np.array([wn]))
@@ -124,7 +124,7 @@ class Seakeeping:
 
     def _ikeda_inputs(self):
         if getattr(self, "_ikeda_cache", None) is None:
-            from .roll_damping import BilgeKeel, RollDampingShip, section_from_contour
+            from hydro.ship.roll_damping import BilgeKeel, RollDampingShip, section_from_contour
 
             ship, hs = self.ship, self.ship.hydrostatics
             x, w = self.sections.x, self.sections.weights
@@ -142,7 +142,7 @@ class Seakeeping:
     def ikeda_roll_damping(self, omega_e) -> np.ndarray:
         """Viscous roll damping B44 [N m s/rad] by Ikeda's method (friction + eddy + lift + bilge keels; the wave
         part comes from the strip theory), equivalent-linear at the roll amplitude `roll_amplitude`, per omega_e."""
-        from .roll_damping import equivalent_linear_damping
+        from hydro.ship.roll_damping import equivalent_linear_damping
 
         rds, secs = self._ikeda_inputs()
         w = np.atleast_1d(np.asarray(omega_e, float))
@@ -158,7 +158,7 @@ class Seakeeping:
 
     def drift_model(self):
         """The drift-extended strip theory on this model's database (needs drift=True)."""
-        from .drift_strip import DriftStripModel
+        from hydro.strip.drift_strip import DriftStripModel
 
         return DriftStripModel(self.database, self.U, self.body, self.C, B_visc=self.viscous_roll_damping,
                                workers=self.workers)

@@ -2,7 +2,7 @@
 
 [-omega_e^2 (M + A) + i omega_e (B + B_visc) + C] xi = F, modes (sway, heave, roll, pitch, yaw), per unit wave
 amplitude. For a port-starboard symmetric ship the system splits exactly into heave-pitch (eqs. 5-6) and
-sway-roll-yaw (eqs. 9-11); solving it whole is the same thing and keeps the drift couplings of issue 5 in one place.
+sway-roll-yaw (eqs. 9-11); solving it whole is the same thing and keeps the drift couplings in one place.
 
 Mass matrix about the origin (on the waterline, the z axis through G at z_G below the waterline):
 M22 = M33 = m, M44 = Ixx + m z_G^2 (Ixx about G), M55 = Iyy + m z_G^2, M66 = Izz, M24 = M42 = -m z_G,
@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .strip import MODES_3D, StripModel
+from hydro.ship.mass import rigid_body_mass_matrix
+from hydro.strip.strip_theory import MODES, StripModel
 
 __all__ = ["RigidBody", "mass_matrix", "MotionResult", "solve_motions"]
 
@@ -42,16 +43,9 @@ class RigidBody:
 
 
 def mass_matrix(body: RigidBody) -> np.ndarray:
-    m, xg, zg = body.mass, body.x_g, body.z_g
-    M = np.zeros((5, 5))
-    M[0, 0] = M[1, 1] = m
-    M[2, 2] = m * (body.kxx**2 + zg**2)
-    M[3, 3] = m * (body.kyy**2 + zg**2)
-    M[4, 4] = m * body.kzz**2
-    M[0, 2] = M[2, 0] = -m * zg
-    M[0, 4] = M[4, 0] = m * xg
-    M[1, 3] = M[3, 1] = -m * xg
-    return M
+    """5x5 mass matrix of the motion equations (sway, heave, roll, pitch, yaw): the 6x6 rigid-body matrix without
+    surge (hydro.ship.mass.rigid_body_mass_matrix)."""
+    return rigid_body_mass_matrix(body.mass, body.x_g, body.z_g, body.kxx, body.kyy, body.kzz)[1:, 1:]
 
 
 @dataclass(frozen=True)
@@ -99,4 +93,3 @@ def solve_motions(model: StripModel, body: RigidBody, C: np.ndarray, omega, chi,
                         xi=xi, A=A, B=B, F=F)
 
 
-MODES = MODES_3D
