@@ -20,34 +20,30 @@ OUTPUTS = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", 
 DEMO = dict(heading_deg=0.0, drift_deg=-5.0, hs=3.0, tp=10.0, direction_deg=270.0, duration=600.0, step=0.05)
 
 
+#: the panels of the demo's plot: (output, scale, unit)
+PANELS = (("wave_elevation", 1.0, "m"), ("down", 1.0, "m"), ("v", 1.0, "m/s"), ("roll", 180.0 / math.pi, "deg"),
+          ("pitch", 180.0 / math.pi, "deg"), ("yaw", 180.0 / math.pi, "deg"))
+
+
 def _native(tables_path, n_steps, step):
-    from hydro.timedomain.simulation import IrregularSeaSpec, ShipSimulation, load_model_data
+    from hydro.timedomain.simulation import IrregularSeaSpec, ShipSimulation, load_model_data, run
 
     data = load_model_data(tables_path)  # the fit the FMU's build made (cached per table content): no second fit
     sim = ShipSimulation(data.tables, data.memory, dt=0.05, heading_deg=DEMO["heading_deg"])
     sim.set_heading(DEMO["heading_deg"])
     sim.set_drift(DEMO["drift_deg"])
     sim.set_waves(IrregularSeaSpec(hs=DEMO["hs"], tp=DEMO["tp"], direction_deg=DEMO["direction_deg"]), ramp_s=30.0)
-    rows = np.zeros((n_steps + 1, len(OUTPUTS)))
-    for k in range(n_steps + 1):
-        if k:
-            sim.advance_to(k * step)
-        o = sim.outputs()
-        rows[k] = [getattr(o, n) for n in OUTPUTS]
-    return rows
+    return run(sim, n_steps * step, step, columns=OUTPUTS)
 
 
 def run_demo(tables_path, out_dir, fmu_name: str = "ShipMotions.fmu", prefix: str = "s175_fmu") -> dict:
     """Build out_dir/ShipMotions.fmu from tables_path, simulate the demo sea state with fmpy.simulate_fmu, write
     out_dir/<prefix>_simulation.csv and .png (atomically) and return the statistics (paths, times, real-time
     factor, standard deviations, the largest relative difference from the native model)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from fmpy import simulate_fmu
 
-    from hydro.io_utils import atomic_savefig, atomic_write_csv
+    from hydro.io_utils import atomic_write_csv
+    from hydro.timedomain.simulation import plot_run
 
     from .build import build_fmu
 
@@ -75,20 +71,11 @@ def run_demo(tables_path, out_dir, fmu_name: str = "ShipMotions.fmu", prefix: st
     png_path = os.path.join(out_dir, f"{prefix}_simulation.png")
     atomic_write_csv(csv_path, ["time"] + OUTPUTS, rows)
 
-    fig, axs = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
+    plot_run(rows, png_path, f"ShipMotions FMU (fmpy, step {DEMO['step']:g} s): JONSWAP Hs {DEMO['hs']:g} m, Tp "
+                             f"{DEMO['tp']:g} s from {DEMO['direction_deg']:g} deg, heading {DEMO['heading_deg']:g} deg, "
+                             f"drift {DEMO['drift_deg']:g} deg",
+             columns=["time"] + OUTPUTS, panels=PANELS, time_column="time")
     deg = 180.0 / math.pi
-    for ax, (name, scale_, unit) in zip(axs.ravel(), [("wave_elevation", 1, "m"), ("down", 1, "m"),
-                                                       ("v", 1, "m/s"), ("roll", deg, "deg"),
-                                                       ("pitch", deg, "deg"), ("yaw", deg, "deg")]):
-        ax.plot(t, np.asarray(res[name]) * scale_, lw=0.8)
-        ax.set_ylabel(f"{name} [{unit}]")
-        ax.grid(alpha=0.3)
-    for ax in axs[-1]:
-        ax.set_xlabel("t [s]")
-    fig.suptitle(f"ShipMotions FMU (fmpy, step {DEMO['step']:g} s): JONSWAP Hs {DEMO['hs']:g} m, Tp {DEMO['tp']:g} s "
-                 f"from {DEMO['direction_deg']:g} deg, heading {DEMO['heading_deg']:g} deg, "
-                 f"drift {DEMO['drift_deg']:g} deg")
-    atomic_savefig(fig, png_path)
 
     steady = t >= 60.0  # after the 30 s ramp and its transient
     stats = {

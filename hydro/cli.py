@@ -13,7 +13,7 @@ from hydro.section.geometry import GeometryError
 from hydro.io_utils import atomic_savefig, atomic_write_csv, write_csv
 
 from hydro.section.report import BASE_COLUMNS as SECTION_COLUMNS
-from hydro.section.report import drift_columns, section_table
+from hydro.section.report import drift_columns, plot_section, section_table, ursell_reference
 
 
 class CliError(Exception):
@@ -82,27 +82,6 @@ def write_csv_file(rows, columns, path):
     atomic_write_csv(path, columns, rows)
 
 
-def plot_section(rows, path, title, reference=None):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axs = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
-    spec = [("a_sway", 2, r"$A_{22}/\rho(2b)^2$ (sway)"), ("b_sway", 3, r"$B_{22}/\rho\omega(2b)^2$ (sway)"),
-            ("a_heave", 4, r"$A_{33}/\rho(2b)^2$ (heave)"), ("b_heave", 5, r"$B_{33}/\rho\omega(2b)^2$ (heave)")]
-    for ax, (name, col, label) in zip(axs.ravel(), spec):
-        ax.plot(rows[:, 1], rows[:, col], "-", lw=1.5, label="BEM (this solver)")
-        if reference is not None and name in reference:
-            ax.plot(reference["omega_nd"], reference[name], "o", ms=3.5, mfc="none", label="Ursell multipoles")
-        ax.set_xlabel(r"$\omega' = \omega\sqrt{b/g}$")
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(title)
-    atomic_savefig(fig, path)
-
-
 def cmd_section(args, out=None):
     out = out or sys.stdout
     kr = parse_float_list(args.kr, "--kr")
@@ -129,115 +108,9 @@ def cmd_section(args, out=None):
     if args.plot:
         ref = None
         if contour.name.startswith("semicircle"):
-            ref = _ursell_reference(kr)
+            ref = ursell_reference(kr)
         plot_section(rows, args.plot, contour.name, ref)
-    return 0
-
-
-def _ursell_reference(kr):
-    try:
-        from hydro.verification import ursell
-    except ImportError:  # pragma: no cover
-        return None
-    kr = np.asarray(kr, float)
-    a33, b33 = ursell.semicircle_heave(kr)
-    a22, b22 = ursell.semicircle_sway(kr)
-    # oracle normalisation a/(rho R^2), b/(rho omega R^2) -> Fig. 2 normalisation /(2R)^2
-    return {"omega_nd": np.sqrt(kr), "a_heave": a33 / 4, "b_heave": b33 / 4, "a_sway": a22 / 4, "b_sway": b22 / 4}
-
-
-def cmd_demo(args, out=None):
-    """The main job (grows with the project): the semicircle verification table and plot against Ursell's
-    solution, the paper's Figs. 2-3 (semicircle with lateral drift), the S-175 RAOs at Fn = 0.15 in head and
-    beam waves (CSV and plot), the S-175 drift table (.npz), the paper's Figs. 6-15, a 10-minute irregular
-    beam-sea simulation of the S-175 drifting at beta0 = -5 deg (time-domain model, CSV and plot), the same run
-    through the FMU in fmpy (CSV and plot) and through the ROS 2 node faster than real time (MCAP log), and the log
-    read back and replayed."""
-    from hydro.section.geometry import semicircle
-
-    out = out or sys.stdout
-    os.makedirs(args.out, exist_ok=True)
-    kr = np.round(np.arange(0.05, 5.0001, 0.05), 10)
-    contour = semicircle(1.0)
-    rows = section_table(contour, kr, n_panels=args.panels)
-    csv_path = os.path.join(args.out, "semicircle_coefficients.csv")
-    png_path = os.path.join(args.out, "semicircle_coefficients.png")
-    write_csv_file(rows, SECTION_COLUMNS, csv_path)
-    ref = _ursell_reference(kr)
-    plot_section(rows, png_path, f"Half-immersed circular cylinder, {args.panels} panels, irregular frequencies removed", ref)
-    out.write(f"wrote {csv_path}\nwrote {png_path}\n")
-    from hydro.figures import figures_2d
-
-    for path in figures_2d(os.path.join(args.out, "figures"), which=(2, 3)):
-        out.write(f"wrote {path}\n")
-    if ref is not None:
-        out.write("max relative deviation from Ursell's multipole solution (KR 0.05-3.0 | 3.0-5.0):\n")
-        lo = kr <= 3.0 + 1e-9
-        for name, col in (("a_sway", 2), ("b_sway", 3), ("a_heave", 4), ("b_heave", 5)):
-            dev = np.abs(rows[:, col] / ref[name] - 1)
-            out.write(f"  {name:8s} {100 * dev[lo].max():6.3f} % | {100 * dev[~lo].max():6.3f} %\n")
-    # the S-175 at Fn = 0.15, zero drift: RAOs in head and beam waves
-    from hydro.ship import load_ship
-    from hydro.strip.seakeeping import Seakeeping
-    from hydro.strip.report import plot_rao, rao_columns, rao_table
-
-    sk = Seakeeping(load_ship("s175"), 0.15, roll_damping=args.roll_damping)
-    rao_rows = rao_table(sk, [0.0, 90.0], np.round(np.arange(0.3, 3.0001, 0.05), 10))  # roll peak at 2.64
-    rao_csv = os.path.join(args.out, "s175_rao_fn015.csv")
-    rao_png = os.path.join(args.out, "s175_rao_fn015.png")
-    write_csv_file(rao_rows, rao_columns(), rao_csv)
-    plot_rao(rao_rows, rao_png, f"S-175, Fn = 0.15, zero drift (roll damping: {args.roll_damping})")
-    out.write(f"wrote {rao_csv}\nwrote {rao_png}\n")
-    beam = rao_rows[rao_rows[:, 0] == 90.0]
-    head = rao_rows[rao_rows[:, 0] == 0.0]
-    cols = rao_columns()
-    # the drift table and the paper's Figs. 6-15
-    from hydro.figures import figures_ship
-    from hydro.tables.table import build_tables, save_tables
-
-    lam_t = np.linspace(0.2, 3.0, 40)  # down to 0.2: the time-domain demo sea keeps ~98 % of its energy
-    om_t = np.sort(np.sqrt(2 * math.pi * sk.ship.g / (lam_t * sk.ship.lpp)))
-    tab = build_tables(sk.ship, [0.15], om_t, np.arange(0.0, 180.0001, 15.0), roll_damping=args.roll_damping)
-    tab_path = os.path.join(args.out, "s175_fn015.npz")
-    save_tables(tab, tab_path)
-    out.write(f"wrote {tab_path}\n")
-    for path in figures_ship(os.path.join(args.out, "figures"), roll_damping=args.roll_damping):
-        out.write(f"wrote {path}\n")
-    # a 10-minute irregular beam-sea simulation of the S-175 drifting at beta0 = -5 deg (time-domain model)
-    sim_args = argparse.Namespace(tables=tab_path, duration=600.0, dt=0.05, waves="jonswap:hs=3,tp=10,dir=90",
-                                  drift_angle=-5.0, heading_deg=0.0, seed=1,
-                                  out=os.path.join(args.out, "s175_simulation.csv"),
-                                  plot=os.path.join(args.out, "s175_simulation.png"))
-    cmd_simulate(sim_args, out)
-    out.write(f"wrote {sim_args.plot}\n")
-    # the same sea state through the FMU (fmpy) and through the ROS 2 node (faster than real time, MCAP log),
-    # and the log read back and replayed
-    from fmu.demo import run_demo as fmu_demo
-
-    fs = fmu_demo(tab_path, args.out)
-    for key in ("fmu", "csv", "png"):
-        out.write(f"wrote {fs[key]}\n")
-    out.write(f"FMU via fmpy: {fs['real_time_factor']:.0f}x real time, largest difference from the native model "
-              f"{fs['max_rel_diff_vs_native']:.1e} (relative); heave std {fs['heave_std_m']:.3f} m, roll std "
-              f"{fs['roll_std_deg']:.2f} deg\n")
-    from ros2_node.node import run_demo as node_demo
-    from ros2_node.replay import read_log, replay
-
-    mcap_path = os.path.join(args.out, "s175_node_run.mcap")
-    ns = node_demo(tab_path, mcap_path, duration_s=600.0)
-    out.write(f"wrote {ns['mcap_path']} ({ns['messages']} messages, node {ns['realtime_factor']:.0f}x real time)\n")
-    log = read_log(ns["mcap_path"])
-    bad = [m for m in log.messages if m.decoded is None]
-    out.write(f"read back {len(log.messages)} messages on {len(log.topics)} topics "
-              f"({', '.join(f'{k} {v}' for k, v in sorted(log.counts.items()))}); undecodable: {len(bad)}\n")
-    rs = replay(ns["mcap_path"], rate=100.0, log=log)  # the log just read: replay publishes its raw CDR bytes
-    out.write(f"replayed {rs['messages']} messages at 100x: logged span {rs['log_span_s']:.1f} s, replayed in "
-              f"{rs['replay_span_s']:.2f} s\n")
-    out.write(f"S-175 Fn 0.15: head-sea heave peak {head[:, cols.index('heave_amp')].max():.3f} at lambda/L "
-              f"{head[np.argmax(head[:, cols.index('heave_amp')]), 1]:.2f}; pitch max "
-              f"{head[:, cols.index('pitch_amp')].max():.3f}; beam-sea roll max "
-              f"{beam[:, cols.index('roll_amp')].max():.3f} (|xi4|/(ha nu)) at lambda/L "
-              f"{beam[np.argmax(beam[:, cols.index('roll_amp')]), 1]:.2f}\n")
+        out.write(f"wrote {args.plot}\n")
     return 0
 
 
@@ -508,10 +381,6 @@ def _parse_waves(text, heading_deg, seed):
     return spec, ramp
 
 
-SIM_COLUMNS = ["t", "north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
-               "wave_elevation", "sway", "heave"]
-
-
 def cmd_memory(args, out=None):
     """The fluid-memory fit of a table file: the infinite-frequency estimate (Ogilvie fit of A_inf, B_inf, D) and,
     per significant coupling, the order of its state-space model and its fit quality (R2 of the real and imaginary
@@ -539,16 +408,16 @@ def cmd_memory(args, out=None):
 
 
 def cmd_simulate(args, out=None):
-    """Time-domain simulation from a table file (Cummins equation with fluid memory); CSV of the outputs."""
+    """Time-domain simulation from a table file (Cummins equation with fluid memory); CSV of the outputs, streamed
+    row by row (flat memory for any duration; Ctrl-C keeps the rows computed so far as a valid CSV)."""
     from hydro.timedomain.model import InputError
+    from hydro.timedomain.simulation import RUN_COLUMNS, ShipSimulation, iter_run, plot_run
 
     out = out or sys.stdout
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise CliError(f"--duration must be a positive number of seconds, got {args.duration}")
     if not (math.isfinite(args.dt) and 0 < args.dt <= 1.0):
         raise CliError(f"--dt must lie in (0, 1] s, got {args.dt}")
-    from hydro.timedomain.simulation import ShipSimulation
-
     drift = float(args.drift_angle)
     spec, ramp = _parse_waves(args.waves, args.heading_deg, args.seed)
     try:
@@ -563,43 +432,32 @@ def cmd_simulate(args, out=None):
               f"{100 * kept:.1f} % of its spectral energy (build the table with a wider --wavelength-ratio range to "
               "keep more)", file=sys.stderr)
     n = int(round(args.duration / args.dt))
-    rows = np.zeros((n + 1, len(SIM_COLUMNS)))
-
-    def row(o):
-        return [o.t, o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r,
-                o.wave_elevation, o.motions[0], o.motions[1]]
-
-    rows[0] = row(sim.outputs())
     show = sys.stderr.isatty() or n > 20000
-    for k in range(1, n + 1):
-        rows[k] = row(sim.advance_to(k * args.dt))
-        if show and k % max(1, n // 50) == 0:
-            from hydro.tables.table import _progress
+    from hydro.tables.table import _progress
 
-            _progress(k, n, "simulate")
+    rows = iter_run(sim, args.duration, args.dt, progress=(lambda k, m: _progress(k, m, "simulate")) if show else None)
+    stride = max(1, n // 100_000)  # the plot keeps at most ~100 000 points of any run
+    kept_rows = []
     if args.out:
-        write_csv_file(rows, SIM_COLUMNS, args.out)
+        from hydro.io_utils import StreamingCsv
+
+        with StreamingCsv(args.out, RUN_COLUMNS) as w:
+            for k, row in enumerate(rows):
+                w.write(row)
+                if args.plot and k % stride == 0:
+                    kept_rows.append(row)
         out.write(f"wrote {args.out} ({n} steps of {args.dt:g} s)\n")
     else:
-        write_csv(rows, SIM_COLUMNS, out)
+        out.write(",".join(RUN_COLUMNS) + "\n")
+        from hydro.io_utils import format_row
+
+        for k, row in enumerate(rows):
+            out.write(format_row(row, full_precision=True))
+            if args.plot and k % stride == 0:
+                kept_rows.append(row)
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, axs = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
-        for ax, (name, scale, unit) in zip(axs.ravel(), [("wave_elevation", 1, "m"), ("heave", 1, "m"),
-                                                          ("sway", 1, "m"), ("roll", 180 / math.pi, "deg"),
-                                                          ("pitch", 180 / math.pi, "deg"), ("yaw", 180 / math.pi, "deg")]):
-            c = SIM_COLUMNS.index(name)
-            ax.plot(rows[:, 0], rows[:, c] * scale, lw=0.8)
-            ax.set_ylabel(f"{name} [{unit}]")
-            ax.grid(alpha=0.3)
-        axs[-1, 0].set_xlabel("t [s]")
-        axs[-1, 1].set_xlabel("t [s]")
-        fig.suptitle(f"{t.metadata['ship']['name']}: waves {args.waves}, drift {drift:g} deg")
-        atomic_savefig(fig, args.plot)
+        plot_run(kept_rows, args.plot, f"{t.metadata['ship']['name']}: waves {args.waves}, drift {drift:g} deg")
+        out.write(f"wrote {args.plot}\n")
     return 0
 
 
@@ -700,27 +558,24 @@ def build_parser() -> argparse.ArgumentParser:
                    help="viscous roll damping of the S-175 figures (default ikeda)")
     f.set_defaults(func=cmd_figures)
 
-    d = sub.add_parser("demo", help="the main job: verification table and plots", description=cmd_demo.__doc__)
-    d.add_argument("--out", default="out", help="output directory (default ./out)")
-    d.add_argument("--panels", type=int, default=40, help="panels on the semicircle (default 40)")
-    d.add_argument("--roll-damping", choices=["ikeda", "critical", "none"], default="ikeda",
-                   help="viscous roll damping model of the S-175 RAOs (default ikeda)")
-    d.set_defaults(func=cmd_demo)
-
-    def cmd_fmu_build(args, out=None):  # the FMU adapter: fmu/build.py, fmu/README.md
-        from fmu.build import cli_build
-
-        return cli_build(args, out)
-
-    fm = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMU of the time-domain model (fmu/README.md)")
-    fm_sub = fm.add_subparsers(dest="fmu_command", metavar="FMU_COMMAND", required=True)
-    fb = fm_sub.add_parser("build", help="build ShipMotions.fmu from a table file",
-                           description="Build the ShipMotions FMU (FMI 2.0 co-simulation, pythonfmu) with the table "
-                                       "in its resources; see fmu/README.md for its variables.")
-    fb.add_argument("--tables", required=True, help="table file from hydro tables (or hydro demo)")
-    fb.add_argument("--out", default="ShipMotions.fmu", help="FMU file to write (default ShipMotions.fmu)")
-    fb.set_defaults(func=cmd_fmu_build)
+    # sub-commands of the layers above the core (the FMU adapter, the demo), registered through the
+    # "hydro.commands" entry points so that hydro never imports them
+    for register in _plugin_commands():
+        register(sub)
     return p
+
+
+def _plugin_commands():
+    """The register(subparsers) functions of the installed "hydro.commands" entry points, in name order."""
+    from importlib.metadata import entry_points
+
+    found = []
+    for ep in sorted(entry_points(group="hydro.commands"), key=lambda e: e.name):
+        try:
+            found.append(ep.load())
+        except Exception as exc:  # a broken optional layer must not take the core commands with it
+            print(f"hydro: warning: sub-command {ep.name!r} unavailable ({ep.value}: {exc})", file=sys.stderr)
+    return found
 
 
 def main(argv=None) -> int:
@@ -739,6 +594,9 @@ def main(argv=None) -> int:
     except (CliError, GeometryError, ValueError, OSError) as exc:  # TableError is a ValueError
         print(f"hydro: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("hydro: interrupted (an output being streamed keeps the rows written so far)", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # pragma: no cover
         return 0
 

@@ -82,3 +82,42 @@ def paper_figures_2d(n_panels=50, rho=1025.0, g=9.81):
         bt.append(r.drift.damping(0.0) / (rho * omega * 4.0))
     return {"omega_nd": omega_nd, "a1": np.array(a1), "b1": np.array(b1), "a_tau": np.array(at),
             "b_tau": np.array(bt), "fn": np.round(np.arange(-0.05, 0.15001, 0.01), 10), "omega_fig3": 1.125}
+
+
+def ursell_reference(kr):
+    """Ursell's multipole solution for the half-immersed circle at K R = kr in this table's normalisation (columns
+    omega_nd, a_sway, b_sway, a_heave, b_heave), or None without the oracle."""
+    try:
+        from hydro.verification import ursell
+    except ImportError:  # pragma: no cover
+        return None
+    kr = np.asarray(kr, float)
+    a33, b33 = ursell.semicircle_heave(kr)
+    a22, b22 = ursell.semicircle_sway(kr)
+    # oracle normalisation a/(rho R^2), b/(rho omega R^2) -> Fig. 2 normalisation /(2R)^2
+    return {"omega_nd": np.sqrt(kr), "a_heave": a33 / 4, "b_heave": b33 / 4, "a_sway": a22 / 4, "b_sway": b22 / 4}
+
+
+def plot_section(rows, path, title, reference=None):
+    """a and b of sway and heave against omega' (rows of section_table), with a reference (ursell_reference) as
+    markers; written atomically to a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
+    spec = [("a_sway", 2, r"$A_{22}/\rho(2b)^2$ (sway)"), ("b_sway", 3, r"$B_{22}/\rho\omega(2b)^2$ (sway)"),
+            ("a_heave", 4, r"$A_{33}/\rho(2b)^2$ (heave)"), ("b_heave", 5, r"$B_{33}/\rho\omega(2b)^2$ (heave)")]
+    for ax, (name, col, label) in zip(axs.ravel(), spec):
+        ax.plot(rows[:, 1], rows[:, col], "-", lw=1.5, label="BEM (this solver)")
+        if reference is not None and name in reference:
+            ax.plot(reference["omega_nd"], reference[name], "o", ms=3.5, mfc="none", label="Ursell multipoles")
+        ax.set_xlabel(r"$\omega' = \omega\sqrt{b/g}$")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(title)
+    from hydro.io_utils import atomic_savefig
+
+    atomic_savefig(fig, path)

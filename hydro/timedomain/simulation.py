@@ -31,7 +31,7 @@ from hydro.timedomain.model import InputError, MemoryModel, ModelOutputs, ShipMo
 from hydro.timedomain.model import check_finite as _finite
 
 __all__ = ["ShipSimulation", "RegularWaveSpec", "IrregularSeaSpec", "InputError", "relative_wave_direction",
-           "load_model_data"]
+           "load_model_data", "RUN_COLUMNS", "output_row", "iter_run", "run", "plot_run"]
 
 # the steepest regular wave the linear model accepts (H/lambda; Stokes' limit is 1/7)
 MAX_STEEPNESS = 1.0 / 7.0
@@ -309,3 +309,69 @@ class _Calm(W.SeaState):
 
     def _groups(self):
         return [(self._components, lambda t: np.zeros_like(np.asarray(t, dtype=float)))]
+
+
+# ------------------------------------------------------------------------------------------------------------ runs
+#: the columns of a run (hydro simulate's CSV): time, NED position [m], Euler angles [rad], FRD body velocities [m/s,
+#: rad/s], the wave elevation at the origin [m] and the wave-frequency sway and heave [m]
+RUN_COLUMNS = ("t", "north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
+               "wave_elevation", "sway", "heave")
+
+
+def output_row(o: ModelOutputs, columns=RUN_COLUMNS) -> list:
+    """One row of a run from the model's outputs (`sway`, `heave`: the wave-frequency motions)."""
+    extra = {"sway": lambda: o.motions[0], "heave": lambda: o.motions[1]}
+    return [float(extra[c]() if c in extra else getattr(o, c)) for c in columns]
+
+
+def iter_run(sim: ShipSimulation, duration: float, step: float | None = None, columns=RUN_COLUMNS,
+             progress=None):
+    """Rows of a run, one per communication step (the first at the present time): a generator, so a run of any
+    length streams in flat memory. step defaults to the simulation's dt; progress(k, n) is called every ~2 %."""
+    step = sim.dt if step is None else float(step)
+    if not (math.isfinite(duration) and duration > 0):
+        raise InputError(f"duration must be a positive number of seconds, got {duration}")
+    if not (math.isfinite(step) and step > 0):
+        raise InputError(f"step must be a positive number of seconds, got {step}")
+    n = int(round(duration / step))
+    t0 = sim.t
+    yield output_row(sim.outputs(), columns)
+    every = max(1, n // 50)
+    for k in range(1, n + 1):
+        yield output_row(sim.advance_to(t0 + k * step), columns)
+        if progress is not None and k % every == 0:
+            progress(k, n)
+
+
+def run(sim: ShipSimulation, duration: float, step: float | None = None, columns=RUN_COLUMNS, progress=None):
+    """A whole run as an array (n + 1, len(columns)) (iter_run collected)."""
+    return np.array(list(iter_run(sim, duration, step, columns, progress)), float).reshape(-1, len(columns))
+
+
+#: the panels of plot_run: (column, scale, unit)
+RUN_PANELS = (("wave_elevation", 1.0, "m"), ("heave", 1.0, "m"), ("sway", 1.0, "m"),
+              ("roll", 180.0 / math.pi, "deg"), ("pitch", 180.0 / math.pi, "deg"), ("yaw", 180.0 / math.pi, "deg"))
+
+
+def plot_run(rows, path: str, title: str, columns=RUN_COLUMNS, panels=RUN_PANELS, time_column: str = "t") -> str:
+    """Time histories of a run (3 x 2 panels) written atomically to a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hydro.io_utils import atomic_savefig
+
+    rows = np.asarray(rows, float)
+    columns = list(columns)
+    t = rows[:, columns.index(time_column)]
+    fig, axs = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
+    for ax, (name, scale, unit) in zip(axs.ravel(), panels):
+        ax.plot(t, rows[:, columns.index(name)] * scale, lw=0.8)
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.grid(alpha=0.3)
+    for ax in axs[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(title)
+    atomic_savefig(fig, path)
+    return path

@@ -1,0 +1,170 @@
+"""The main job, stage by stage (each prints a progress line with its time)."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+__all__ = ["main_job"]
+
+
+class _Stages:
+    """Progress lines: '[k/n] what ... (s)' as each stage starts and ends."""
+
+    def __init__(self, stream, n):
+        self.stream, self.n, self.k, self.t0 = stream, n, 0, time.perf_counter()
+
+    def start(self, what):
+        self.k += 1
+        self._t = time.perf_counter()
+        self.stream.write(f"[{self.k}/{self.n}] {what} ...\n")
+        self.stream.flush()
+
+    def done(self):
+        now = time.perf_counter()
+        self.stream.write(f"[{self.k}/{self.n}] done in {now - self._t:.1f} s (total {now - self.t0:.1f} s)\n")
+        self.stream.flush()
+
+
+def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda", stream=None) -> dict:
+    """The main job (grows with the project): the semicircle verification table and plot against Ursell's
+    solution, the paper's Figs. 2-3 (semicircle with lateral drift), the S-175 RAOs at Fn = 0.15 in head and
+    beam waves (CSV and plot), the S-175 drift table (.npz), the paper's Figs. 6-15, a 10-minute irregular
+    beam-sea simulation of the S-175 drifting at beta0 = -5 deg (time-domain model, CSV and plot), the same run
+    through the FMU in fmpy (CSV and plot) and through the ROS 2 node faster than real time (MCAP log), and the log
+    read back and replayed. Returns the paths and figures of each stage."""
+    from hydro.figures import figures_2d, figures_ship
+    from hydro.io_utils import atomic_write_csv
+    from hydro.section.geometry import semicircle
+    from hydro.section.report import BASE_COLUMNS, plot_section, section_table, ursell_reference
+    from hydro.ship import load_ship
+    from hydro.strip.report import plot_rao, rao_columns, rao_table
+    from hydro.strip.seakeeping import Seakeeping
+    from hydro.tables import build_tables, save_tables
+
+    out = stream or sys.stdout
+    if panels < 4:
+        raise ValueError(f"--panels must be at least 4, got {panels}")
+    os.makedirs(out_dir, exist_ok=True)
+    st = _Stages(out, 7)
+    result = {}
+
+    st.start("semicircle against Ursell's multipole solution, the paper's Figs. 2-3")
+    kr = np.round(np.arange(0.05, 5.0001, 0.05), 10)
+    rows = section_table(semicircle(1.0), kr, n_panels=panels)
+    csv_path = os.path.join(out_dir, "semicircle_coefficients.csv")
+    png_path = os.path.join(out_dir, "semicircle_coefficients.png")
+    atomic_write_csv(csv_path, BASE_COLUMNS, rows)
+    ref = ursell_reference(kr)
+    plot_section(rows, png_path, f"Half-immersed circular cylinder, {panels} panels, irregular frequencies removed",
+                 ref)
+    out.write(f"wrote {csv_path}\nwrote {png_path}\n")
+    for path in figures_2d(os.path.join(out_dir, "figures"), which=(2, 3)):
+        out.write(f"wrote {path}\n")
+    if ref is not None:
+        out.write("max relative deviation from Ursell's multipole solution (KR 0.05-3.0 | 3.0-5.0):\n")
+        lo = kr <= 3.0 + 1e-9
+        for name, col in (("a_sway", 2), ("b_sway", 3), ("a_heave", 4), ("b_heave", 5)):
+            dev = np.abs(rows[:, col] / ref[name] - 1)
+            out.write(f"  {name:8s} {100 * dev[lo].max():6.3f} % | {100 * dev[~lo].max():6.3f} %\n")
+    st.done()
+
+    st.start("S-175 RAOs at Fn 0.15, zero drift, head and beam waves")
+    sk = Seakeeping(load_ship("s175"), 0.15, roll_damping=roll_damping)
+    rao_rows = rao_table(sk, [0.0, 90.0], np.round(np.arange(0.3, 3.0001, 0.05), 10))  # roll peak at 2.64
+    rao_csv = os.path.join(out_dir, "s175_rao_fn015.csv")
+    rao_png = os.path.join(out_dir, "s175_rao_fn015.png")
+    atomic_write_csv(rao_csv, rao_columns(), rao_rows)
+    plot_rao(rao_rows, rao_png, f"S-175, Fn = 0.15, zero drift (roll damping: {roll_damping})")
+    out.write(f"wrote {rao_csv}\nwrote {rao_png}\n")
+    st.done()
+
+    st.start("S-175 drift table (40 lambda/L x 13 headings x 4 drift angles) and the paper's Figs. 6-15")
+    lam_t = np.linspace(0.2, 3.0, 40)  # down to 0.2: the time-domain demo sea keeps ~98 % of its energy
+    om_t = np.sort(np.sqrt(2 * math.pi * sk.ship.g / (lam_t * sk.ship.lpp)))
+    tab = build_tables(sk.ship, [0.15], om_t, np.arange(0.0, 180.0001, 15.0), roll_damping=roll_damping)
+    tab_path = os.path.join(out_dir, "s175_fn015.npz")
+    save_tables(tab, tab_path)
+    out.write(f"wrote {tab_path}\n")
+    for path in figures_ship(os.path.join(out_dir, "figures"), roll_damping=roll_damping):
+        out.write(f"wrote {path}\n")
+    result["tables"] = tab_path
+    st.done()
+
+    st.start("10-minute irregular beam-sea simulation drifting at beta0 = -5 deg (time-domain model)")
+    result["simulation"] = _simulation(tab_path, out_dir, out)
+    st.done()
+
+    st.start("the same sea state through the FMU in fmpy")
+    from fmu.demo import run_demo as fmu_demo
+
+    fs = fmu_demo(tab_path, out_dir)
+    for key in ("fmu", "csv", "png"):
+        out.write(f"wrote {fs[key]}\n")
+    out.write(f"FMU via fmpy: {fs['real_time_factor']:.0f}x real time, largest difference from the native model "
+              f"{fs['max_rel_diff_vs_native']:.1e} (relative); heave std {fs['heave_std_m']:.3f} m, roll std "
+              f"{fs['roll_std_deg']:.2f} deg\n")
+    result["fmu"] = fs
+    st.done()
+
+    st.start("the same sea state through the ROS 2 node, faster than real time, logged to MCAP")
+    from ros2_node.node import run_demo as node_demo
+    from ros2_node.replay import read_log, replay
+
+    mcap_path = os.path.join(out_dir, "s175_node_run.mcap")
+    ns = node_demo(tab_path, mcap_path, duration_s=600.0)
+    out.write(f"wrote {ns['mcap_path']} ({ns['messages']} messages, node {ns['realtime_factor']:.0f}x real time)\n")
+    result["node"] = ns
+    st.done()
+
+    st.start("the MCAP log read back and replayed at 100x")
+    log = read_log(ns["mcap_path"])
+    bad = [m for m in log.messages if m.decoded is None]
+    out.write(f"read back {len(log.messages)} messages on {len(log.topics)} topics "
+              f"({', '.join(f'{k} {v}' for k, v in sorted(log.counts.items()))}); undecodable: {len(bad)}\n")
+    rs = replay(ns["mcap_path"], rate=100.0, log=log)  # the log just read: replay publishes its raw CDR bytes
+    out.write(f"replayed {rs['messages']} messages at 100x: logged span {rs['log_span_s']:.1f} s, replayed in "
+              f"{rs['replay_span_s']:.2f} s\n")
+    st.done()
+
+    beam = rao_rows[rao_rows[:, 0] == 90.0]
+    head = rao_rows[rao_rows[:, 0] == 0.0]
+    cols = rao_columns()
+    out.write(f"S-175 Fn 0.15: head-sea heave peak {head[:, cols.index('heave_amp')].max():.3f} at lambda/L "
+              f"{head[np.argmax(head[:, cols.index('heave_amp')]), 1]:.2f}; pitch max "
+              f"{head[:, cols.index('pitch_amp')].max():.3f}; beam-sea roll max "
+              f"{beam[:, cols.index('roll_amp')].max():.3f} (|xi4|/(ha nu)) at lambda/L "
+              f"{beam[np.argmax(beam[:, cols.index('roll_amp')]), 1]:.2f}\n")
+    return result
+
+
+#: the demo sea state: JONSWAP Hs 3 m, Tp 10 s, beam seas from port (chi = 90 deg) at heading 0, drift -5 deg
+DEMO_SEA = dict(hs=3.0, tp=10.0, chi_deg=90.0, heading_deg=0.0, beta0_deg=-5.0, duration=600.0, dt=0.05, seed=1,
+                ramp_s=30.0)
+
+
+def _simulation(tab_path, out_dir, out):
+    from hydro.io_utils import StreamingCsv
+    from hydro.timedomain.simulation import (RUN_COLUMNS, IrregularSeaSpec, ShipSimulation, iter_run, plot_run,
+                                             relative_wave_direction)
+
+    d = DEMO_SEA
+    sim = ShipSimulation.from_file(tab_path, dt=d["dt"], heading_deg=d["heading_deg"], beta0_deg=d["beta0_deg"])
+    sim.set_waves(IrregularSeaSpec(hs=d["hs"], tp=d["tp"], seed=d["seed"],
+                                   direction_deg=relative_wave_direction(d["heading_deg"], d["chi_deg"])),
+                  ramp_s=d["ramp_s"])
+    csv_path = os.path.join(out_dir, "s175_simulation.csv")
+    png_path = os.path.join(out_dir, "s175_simulation.png")
+    rows = []
+    with StreamingCsv(csv_path, RUN_COLUMNS) as w:
+        for row in iter_run(sim, d["duration"], d["dt"]):
+            w.write(row)
+            rows.append(row)
+    plot_run(rows, png_path, f"{sim.tables.metadata['ship']['name']}: JONSWAP Hs {d['hs']:g} m, Tp {d['tp']:g} s, "
+                             f"chi {d['chi_deg']:g} deg, drift {d['beta0_deg']:g} deg")
+    out.write(f"wrote {csv_path} ({len(rows) - 1} steps of {d['dt']:g} s)\nwrote {png_path}\n")
+    return {"csv": csv_path, "png": png_path}
