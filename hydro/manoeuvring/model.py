@@ -1,0 +1,309 @@
+"""The 4-DOF (surge, sway, roll, yaw) manoeuvring model of Son & Nomoto (1982) for the S-175-type container ship,
+with its rudder servo and shaft dynamics (docs/theory/manoeuvring.md).
+
+State x = (u, v, r, x_north, y_east, psi, p, phi, delta, n):
+    u, v [m/s] surge and sway velocity (body axes x forward, y starboard, z down), r [rad/s] yaw rate,
+    x_north, y_east [m] position of the origin (the centre of gravity) in the earth frame (NED),
+    psi [rad] heading (clockwise from north), p [rad/s] roll rate, phi [rad] heel (starboard down > 0),
+    delta [rad] actual rudder angle (> 0 turns the ship to starboard), n [rpm] actual shaft speed.
+Command c = (delta_c [rad], n_c [rpm]): rudder-angle command (saturated at +-rudder_max) and shaft-speed command
+(saturated at shaft_max_rpm; must be >= 0: the model covers ahead running only).
+
+Non-dimensional forces (over rho L^2 U^2/2, moments over rho L^3 U^2/2) with u' = u/U, v' = v/U, r' = rL/U,
+p' = pL/U, U = sqrt(u^2 + v^2):
+    X = Xuu u'^2 + (1 - t) T' + Xvr v'r' + Xvv v'^2 + Xrr r'^2 + Xphiphi phi^2 + cRX F_N sin delta + (m + my) v'r'
+    Y = P_Y(v', r', p', phi) + (1 + aH) F_N cos delta - (m + mx) u'r'
+    K = P_K(v', r', p', phi) - (1 + aH) zR F_N cos delta + mx lx u'r' - W (GM/L) phi,   W = rho g nabla/(rho L^2 U^2/2)
+    N = P_N(v', r', p', phi) + (xR + aH xH) F_N cos delta
+with the cubic hull polynomials P_Y, P_K, P_N, and
+    (m + mx) du/dt = X U^2/L,   M [dv/dt, L dp/dt, L dr/dt]^T = [Y, K, N]^T U^2/L,
+    M = [[m + my, -my ly, my alphay], [-my ly, Ix + Jx, 0], [my alphay, 0, Iz + Jz]].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+
+from .coefficients import ManoeuvringCoefficients, load_coefficients
+
+STATE_NAMES = ("u", "v", "r", "x_north", "y_east", "psi", "p", "phi", "delta", "n")
+STATE_UNITS = ("m/s", "m/s", "rad/s", "m", "m", "rad", "rad/s", "rad", "rad", "rpm")
+COMMAND_NAMES = ("rudder_command", "shaft_rpm_command")
+COMMAND_UNITS = ("rad", "rpm")
+(U_, V_, R_, XN, YE, PSI, P_, PHI, DELTA, N_) = range(10)
+
+_SCALAR = SimpleNamespace(sqrt=math.sqrt, atan=math.atan, sin=math.sin, cos=math.cos,
+                          clip=lambda x, lo, hi: min(max(x, lo), hi),
+                          where=lambda cond, a, b: a if cond else b)
+_ARRAY = SimpleNamespace(sqrt=np.sqrt, atan=np.arctan, sin=np.sin, cos=np.cos, clip=np.clip,
+                         where=lambda cond, a, b: np.where(cond, a, b))
+
+
+def _check_finite(name: str, arr: np.ndarray) -> None:
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains a non-finite value (NaN or inf): {arr!r}")
+
+
+class ManoeuvringModel:
+    """Son & Nomoto (1982) 4-DOF manoeuvring model of one coefficient set (``ManoeuvringCoefficients``)."""
+
+    def __init__(self, coeffs: ManoeuvringCoefficients | None = None):
+        if coeffs is None:
+            coeffs = load_coefficients()
+        if coeffs.model != "son_nomoto_1982":
+            raise ValueError(f"coefficient set {coeffs.name!r} is of model {coeffs.model!r}; ManoeuvringModel "
+                             "implements 'son_nomoto_1982'")
+        self.coeffs = coeffs
+        self.actuators = coeffs.actuators
+        p, i, h, pr, ru = (coeffs.tables[k] for k in ("particulars", "inertia", "hull", "propeller", "rudder"))
+        self.L = p["L"]
+        self._p = dict(p)
+        # mass matrix of (v', p', r') and its inverse (constant)
+        m22 = i["m"] + i["my"]
+        m32 = -i["my"] * i["ly"]
+        m42 = i["my"] * i["alphay"]
+        m33 = i["Ix"] + i["Jx"]
+        m44 = i["Iz"] + i["Jz"]
+        self.mass_matrix = np.array([[m22, m32, m42], [m32, m33, 0.0], [m42, 0.0, m44]])
+        self._Minv = tuple(tuple(float(x) for x in row) for row in np.linalg.inv(self.mass_matrix))
+        self._m11 = i["m"] + i["mx"]
+        self._c = SimpleNamespace(**h, **pr, **ru, m=i["m"], mx=i["mx"], my=i["my"], lx=i["lx"])
+        c = self._c
+        self._fn_coef = -(ru["lift_a"] * p["rudder_aspect_ratio"] / (p["rudder_aspect_ratio"] + ru["lift_b"])) \
+            * p["AR"] / self.L ** 2
+        self._thrust_coef = 2.0 * p["D"] ** 4 / self.L ** 2          # T' = this * K_T n^2 / U^2  (n in rps)
+        self._w_coef = 2.0 * p["g"] * p["nabla"] / self.L ** 2       # W = this / U^2
+        self._gm_over_L = p["GM"] / self.L
+        self._race = 8.0 * ru["kk"] / math.pi
+        self._ah1 = 1.0 + ru["aH"]
+        self._n_arm = ru["xR"] + ru["aH"] * ru["xH"]
+        self._D = p["D"]
+        self._poly = {f: tuple(h[f + s] for s in ("v", "r", "p", "phi", "vvv", "rrr", "vvr", "vrr", "vvphi",
+                                                  "vphiphi", "rrphi", "rphiphi")) for f in "YKN"}
+        self._c.mmy = c.m + c.my
+        self._c.mmx = c.m + c.mx
+
+    # ---------------------------------------------------------------- checks
+    def check_state(self, state) -> np.ndarray:
+        """The state as a float array (..., 10), or ValueError naming what is wrong."""
+        x = np.asarray(state, dtype=float)
+        if x.shape[-1:] != (10,):
+            raise ValueError(f"state must have 10 components {STATE_NAMES}, got shape {x.shape}")
+        _check_finite("state", x)
+        if np.any(x[..., U_] <= 0.0):
+            raise ValueError("state surge velocity u must be > 0 m/s (the model covers ahead motion; U = |(u, v)| "
+                             "scales every non-dimensional quantity)")
+        if np.any(x[..., N_] <= 0.0):
+            raise ValueError("state shaft speed n must be > 0 rpm (the advance ratio J = u_P/(n D) needs n > 0)")
+        return x
+
+    def check_command(self, command) -> np.ndarray:
+        """The command as a float array (..., 2) = (rudder_command [rad], shaft_rpm_command [rpm]); ValueError
+        naming the input if non-finite or a negative shaft-speed command. Values beyond the limits are accepted
+        here and saturated by the actuator models."""
+        c = np.asarray(command, dtype=float)
+        if c.shape[-1:] != (2,):
+            raise ValueError(f"command must have 2 components {COMMAND_NAMES}, got shape {c.shape}")
+        if not np.all(np.isfinite(c[..., 0])):
+            raise ValueError(f"rudder_command [rad] must be finite, got {c[..., 0]!r}")
+        if not np.all(np.isfinite(c[..., 1])):
+            raise ValueError(f"shaft_rpm_command [rpm] must be finite, got {c[..., 1]!r}")
+        if np.any(c[..., 1] < 0.0):
+            raise ValueError(f"shaft_rpm_command [rpm] must be >= 0 (ahead running only), got {c[..., 1]!r}")
+        return c
+
+    # ---------------------------------------------------------------- equations
+    def _rates(self, s, cmd, ns):
+        """State derivative from components s (10) and command (2): floats (ns=_SCALAR) or arrays (ns=_ARRAY)."""
+        c = self._c
+        a = self.actuators
+        L = self.L
+        u_d, v_d, r_d, _, _, psi, p_d, phi, delta, n_rpm = s
+        U2 = u_d * u_d + v_d * v_d
+        U = ns.sqrt(U2)
+        u = u_d / U
+        v = v_d / U
+        r = r_d * L / U
+        p = p_d * L / U
+        n = n_rpm / 60.0                                  # rps
+        # actuators
+        delta_c = ns.clip(cmd[0], -a.rudder_max, a.rudder_max)
+        delta_dot = ns.clip((delta_c - delta) / a.rudder_time_constant, -a.rudder_rate_max, a.rudder_rate_max)
+        n_c = ns.clip(cmd[1] / 60.0, 0.0, a.shaft_max_rpm / 60.0)
+        Tm = ns.where(n > a.shaft_low_speed_rps, a.shaft_time_constant_coefficient / n, a.shaft_time_constant_low)
+        n_dot = 60.0 * (n_c - n) / Tm                     # rpm/s
+        # propeller and rudder
+        vR = c.ga * v + c.cRr * r + c.cRrrr * r * r * r + c.cRrrv * r * r * v
+        vp = v + c.xp * r
+        uP = u * ((1.0 - c.wp) + c.tau * (vp * vp + c.cpv * v + c.cpr * r))
+        J = uP * U / (n * self._D)
+        KT = c.KT0 + c.KT1 * J
+        uR = uP * c.epsilon * ns.sqrt(1.0 + self._race * KT / (J * J))
+        alphaR = delta + ns.atan(vR / uR)
+        FN = self._fn_coef * (uR * uR + vR * vR) * ns.sin(alphaR)
+        T = self._thrust_coef * KT * n * abs(n) / U2
+        FNc = FN * ns.cos(delta)
+        # hull polynomials
+        vv, rr, ff = v * v, r * r, phi * phi
+        terms = (v, r, p, phi, vv * v, rr * r, vv * r, v * rr, vv * phi, v * ff, rr * phi, r * ff)
+
+        def poly(k):
+            out = 0.0
+            for coef, term in zip(self._poly[k], terms):
+                if coef != 0.0:
+                    out = out + coef * term
+            return out
+
+        ur = u * r
+        X = (c.Xuu * u * u + (1.0 - c.t) * T + c.Xvr * v * r + c.Xvv * vv + c.Xrr * rr + c.Xphiphi * ff
+             + c.cRX * FN * ns.sin(delta) + c.mmy * v * r)
+        Y = poly("Y") + self._ah1 * FNc - c.mmx * ur
+        K = (poly("K") - self._ah1 * c.zR * FNc + c.mx * c.lx * ur
+             - self._w_coef / U2 * self._gm_over_L * phi)
+        N = poly("N") + self._n_arm * FNc
+        (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = self._Minv
+        acc = U2 / L
+        u_dot = X * acc / self._m11
+        v_dot = (a11 * Y + a12 * K + a13 * N) * acc
+        p_dot = (a21 * Y + a22 * K + a23 * N) * acc / L
+        r_dot = (a31 * Y + a32 * K + a33 * N) * acc / L
+        cpsi, spsi, cphi = ns.cos(psi), ns.sin(psi), ns.cos(phi)
+        return (u_dot, v_dot, r_dot, u_d * cpsi - v_d * spsi * cphi, u_d * spsi + v_d * cpsi * cphi,
+                r_d * cphi, p_dot, p_d, delta_dot, n_dot)
+
+    def derivatives(self, state, command) -> np.ndarray:
+        """dx/dt (SI units, n-dot in rpm/s) at state(s) (..., 10) under command(s) (..., 2); broadcast over the
+        leading axes. ValueError for a non-finite or out-of-domain state or command."""
+        x = self.check_state(state)
+        c = self.check_command(command)
+        if x.ndim == 1 and c.ndim == 1:
+            return np.array(self._rates(tuple(float(q) for q in x), (float(c[0]), float(c[1])), _SCALAR))
+        shape = np.broadcast_shapes(x.shape[:-1], c.shape[:-1])
+        x = np.broadcast_to(x, shape + (10,))
+        c = np.broadcast_to(c, shape + (2,))
+        out = self._rates(tuple(x[..., k] for k in range(10)), (c[..., 0], c[..., 1]), _ARRAY)
+        return np.stack([np.broadcast_to(q, shape) for q in out], axis=-1)
+
+    # ---------------------------------------------------------------- integration
+    def _step_scalar(self, x: tuple, cmd: tuple, dt: float) -> tuple:
+        f = self._rates
+        ns = _SCALAR
+        k1 = f(x, cmd, ns)
+        k2 = f(tuple(a + 0.5 * dt * b for a, b in zip(x, k1)), cmd, ns)
+        k3 = f(tuple(a + 0.5 * dt * b for a, b in zip(x, k2)), cmd, ns)
+        k4 = f(tuple(a + dt * b for a, b in zip(x, k3)), cmd, ns)
+        h6 = dt / 6.0
+        out = [a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        # the servos converge monotonically on their (limited) commands; the clip only removes round-off
+        lim = self.actuators.rudder_max
+        out[DELTA] = min(max(out[DELTA], -lim), lim)
+        out[N_] = min(out[N_], self.actuators.shaft_max_rpm)
+        return tuple(out)
+
+    def step(self, state, command, dt: float) -> np.ndarray:
+        """One classical RK4 step of length dt [s] with the command held (zero-order hold); returns the new state.
+
+        The rudder angle is kept within +-rudder_max and the shaft speed below shaft_max_rpm."""
+        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt <= 0.0:
+            raise ValueError(f"time step dt = {dt!r} s must be a finite number > 0")
+        x = self.check_state(state)
+        c = self.check_command(command)
+        if x.ndim != 1 or c.ndim != 1:
+            raise ValueError("step takes one state (10,) and one command (2,)")
+        out = self._step_scalar(tuple(float(q) for q in x), (float(c[0]), float(c[1])), float(dt))
+        return np.array(out)
+
+    def simulate(self, state0, command, dt: float, duration: float, callback=None) -> tuple[np.ndarray, np.ndarray]:
+        """Fixed-step RK4 run from state0 for `duration` s. command: a (2,) command held throughout, or a function
+        (t, state) -> command called once per step. callback(t, state, command) -> new command or None may switch
+        commands between steps. Returns (t [s], states (n_steps + 1, 10))."""
+        if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) \
+                or duration <= 0.0:
+            raise ValueError(f"duration = {duration!r} s must be a finite number > 0")
+        n_steps = int(round(duration / dt))
+        self.step(state0, command(0.0, np.asarray(state0, float)) if callable(command) else command, dt)  # checks
+        x = tuple(float(q) for q in self.check_state(state0))
+        states = np.empty((n_steps + 1, 10))
+        states[0] = x
+        for k in range(n_steps):
+            t = k * dt
+            cmd = self.check_command(command(t, states[k]) if callable(command) else command)
+            x = self._step_scalar(x, (float(cmd[0]), float(cmd[1])), dt)
+            states[k + 1] = x
+        return np.arange(n_steps + 1) * dt, states
+
+    # ---------------------------------------------------------------- steady states
+    def straight_run_speed(self, rpm: float) -> float:
+        """Steady surge speed u [m/s] on a straight course (v = r = p = phi = delta = 0) at shaft speed rpm.
+
+        X = 0 with u' = 1, U = u: Xuu u^2 + (1 - t)(2 D^4 n^2/L^2)(KT0 + KT1 (1 - wp) u/(n D)) = 0, the positive
+        root of this quadratic in u (n in rps)."""
+        if isinstance(rpm, bool) or not isinstance(rpm, (int, float)) or not math.isfinite(rpm) or rpm <= 0.0:
+            raise ValueError(f"shaft speed rpm = {rpm!r} must be a finite number > 0")
+        if rpm > self.actuators.shaft_max_rpm:
+            raise ValueError(f"shaft speed rpm = {rpm!r} exceeds the limit {self.actuators.shaft_max_rpm:g} rpm")
+        c = self._c
+        n = rpm / 60.0
+        a = (1.0 - c.t) * self._thrust_coef * n * n
+        A = c.Xuu
+        B = a * c.KT1 * (1.0 - c.wp) / (n * self._D)
+        C = a * c.KT0
+        if not A < 0.0:
+            raise ValueError("straight_run_speed needs Xuu < 0 (resistance)")
+        return (-B - math.sqrt(B * B - 4.0 * A * C)) / (2.0 * A)
+
+    def straight_run_state(self, rpm: float, psi: float = 0.0) -> np.ndarray:
+        """The steady straight-run state at shaft speed rpm, heading psi [rad], at the origin."""
+        x = np.zeros(10)
+        x[U_] = self.straight_run_speed(rpm)
+        x[PSI] = psi
+        x[N_] = rpm
+        return x
+
+
+@dataclass(frozen=True)
+class SeakeepingInputs:
+    """What the wave-frequency seakeeping model takes from the manoeuvring state.
+
+    U [m/s]: forward (surge) speed u; beta0 [rad]: drift angle in the paper's sign, V0 = -U beta0 with V0 the
+    lateral (starboard, body y) velocity, so beta0 < 0 is drifting to starboard; psi [rad]: heading clockwise from
+    north."""
+
+    U: float
+    beta0: float
+    psi: float
+
+    @property
+    def beta0_deg(self) -> float:
+        return math.degrees(self.beta0)
+
+    @property
+    def heading_deg(self) -> float:
+        return math.degrees(self.psi)
+
+
+def drift_angle_beta0(state, x_from_origin: float = 0.0):
+    """The paper's drift angle beta0 [rad] of a state (or states (..., 10)): beta0 = -v_x/u, with v_x = v + x r the
+    lateral velocity at x_from_origin [m, + forward of the model's origin, the centre of gravity].
+
+    Convention (Yasukawa et al., eq. 3, as in hydro.timedomain): V0 = -U beta0 with U the forward speed and V0 the
+    body-y (starboard) velocity; so a ship moving to starboard (v > 0) has beta0 < 0, and V0 = -u beta0 = v_x
+    holds exactly. The geometric drift angle atan2(-v, u) differs from it by O(beta0^3)."""
+    x = np.asarray(state, dtype=float)
+    if x.shape[-1:] != (10,):
+        raise ValueError(f"state must have 10 components {STATE_NAMES}, got shape {x.shape}")
+    _check_finite("state", x)
+    if np.any(x[..., U_] <= 0.0):
+        raise ValueError("state surge velocity u must be > 0 m/s for a drift angle")
+    beta = -(x[..., V_] + x_from_origin * x[..., R_]) / x[..., U_]
+    return float(beta) if beta.ndim == 0 else beta
+
+
+def seakeeping_inputs(state, x_from_origin: float = 0.0) -> SeakeepingInputs:
+    """U, beta0 and heading for the seakeeping model from one manoeuvring state (see drift_angle_beta0)."""
+    x = np.asarray(state, dtype=float)
+    return SeakeepingInputs(U=float(x[U_]), beta0=drift_angle_beta0(x, x_from_origin), psi=float(x[PSI]))
