@@ -22,3 +22,12 @@ from .model import (  # noqa: F401
     drift_angle_beta0,
     seakeeping_inputs,
 )
+from .manoeuvres import (  # noqa: F401
+    ManoeuvreResult,
+    TurningCircleResult,
+    ZigZagResult,
+    plot_manoeuvre,
+    straight_run_speed,
+    turning_circle,
+    zigzag,
+)
