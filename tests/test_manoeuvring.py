@@ -413,7 +413,7 @@ def test_bad_state_and_step(model):
     bad[9] = 0.0
     with pytest.raises(ValueError, match="shaft speed n"):
         model.derivatives(bad, (0.0, 80.0))
-    for dt in (0.0, -1.0, math.nan, math.inf):
+    for dt in (0.0, -1.0, math.nan, math.inf, 1.5):
         with pytest.raises(ValueError, match="dt"):
             model.step(x, (0.0, 80.0), dt)
     with pytest.raises(ValueError, match="10 components"):

@@ -42,7 +42,7 @@ def _check_run(model: ManoeuvringModel, rudder_deg, rpm, dt, duration, heading_d
     _check_positive("rpm", rpm, "rpm")
     if rpm > model.actuators.shaft_max_rpm:
         raise ValueError(f"rpm = {rpm!r} exceeds the shaft speed limit {model.actuators.shaft_max_rpm:g} rpm")
-    _check_positive("dt", dt, "s")
+    model.check_dt(dt)
     _check_positive("duration", duration, "s")
     if duration < 10.0 * dt:
         raise ValueError(f"duration = {duration!r} s must be at least 10 time steps (dt = {dt!r} s)")

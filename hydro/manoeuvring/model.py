@@ -116,6 +116,20 @@ class ManoeuvringModel:
             raise ValueError(f"shaft_rpm_command [rpm] must be >= 0 (ahead running only), got {c[..., 1]!r}")
         return c
 
+    @property
+    def max_step(self) -> float:
+        """The largest accepted RK4 step [s]: the rudder servo's time constant T_delta. The servo is the fastest
+        mode (eigenvalue -1/T_delta); RK4 is unstable on it above 2.785 T_delta and loses accuracy well before."""
+        return self.actuators.rudder_time_constant
+
+    def check_dt(self, dt) -> float:
+        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt <= 0.0:
+            raise ValueError(f"time step dt = {dt!r} s must be a finite number > 0")
+        if dt > self.max_step * (1 + 1e-12):
+            raise ValueError(f"time step dt = {dt!r} s exceeds the largest step {self.max_step:g} s (the rudder "
+                             "servo's time constant; RK4 loses it beyond)")
+        return float(dt)
+
     # ---------------------------------------------------------------- equations
     def _rates(self, s, cmd, ns):
         """State derivative from components s (10) and command (2): floats (ns=_SCALAR) or arrays (ns=_ARRAY)."""
@@ -208,8 +222,7 @@ class ManoeuvringModel:
         """One classical RK4 step of length dt [s] with the command held (zero-order hold); returns the new state.
 
         The rudder angle is kept within +-rudder_max and the shaft speed below shaft_max_rpm."""
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt <= 0.0:
-            raise ValueError(f"time step dt = {dt!r} s must be a finite number > 0")
+        self.check_dt(dt)
         x = self.check_state(state)
         c = self.check_command(command)
         if x.ndim != 1 or c.ndim != 1:
