@@ -223,12 +223,20 @@ class ManoeuvringModel:
 
         The rudder angle is kept within +-rudder_max and the shaft speed below shaft_max_rpm."""
         self.check_dt(dt)
-        x = self.check_state(state)
-        c = self.check_command(command)
-        if x.ndim != 1 or c.ndim != 1:
-            raise ValueError("step takes one state (10,) and one command (2,)")
-        out = self._step_scalar(tuple(float(q) for q in x), (float(c[0]), float(c[1])), float(dt))
-        return np.array(out)
+        try:                                   # fast path: one state, one command, all finite and in the domain
+            xs = tuple(float(q) for q in state)
+            cs = tuple(float(q) for q in command)
+            ok = (len(xs) == 10 and len(cs) == 2 and all(map(math.isfinite, xs)) and all(map(math.isfinite, cs))
+                  and xs[U_] > 0.0 and xs[N_] > 0.0 and cs[1] >= 0.0)
+        except TypeError:
+            ok = False
+        if not ok:
+            x = self.check_state(state)
+            c = self.check_command(command)
+            if x.ndim != 1 or c.ndim != 1:
+                raise ValueError("step takes one state (10,) and one command (2,)")
+            xs, cs = tuple(float(q) for q in x), (float(c[0]), float(c[1]))
+        return np.array(self._step_scalar(xs, cs, float(dt)))
 
     def simulate(self, state0, command, dt: float, duration: float, callback=None) -> tuple[np.ndarray, np.ndarray]:
         """Fixed-step RK4 run from state0 for `duration` s. command: a (2,) command held throughout, or a function
