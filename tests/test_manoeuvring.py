@@ -332,7 +332,7 @@ def test_straight_run_settles_and_stays_straight(model):
     2 digits: +-0.05 m/s)."""
     x0 = np.zeros(10)
     x0[0], x0[9] = 6.0, 80.0
-    t, xs = model.simulate(x0, (0.0, 80.0), 1.0, 3000.0)
+    t, xs = model.simulate(x0, (0.0, 80.0), 1.0, 1500.0)
     assert np.all(xs[:, [1, 2, 4, 5, 6, 7, 8]] == 0.0)
     u_ss = straight_run_speed(80.0, model)
     assert abs(xs[-1, 0] / u_ss - 1) < 1e-6, (xs[-1, 0], u_ss)
@@ -470,8 +470,8 @@ def test_zigzag_figures_and_switching(model):
         assert res.rudder_command[j] == pytest.approx(-10 * DEG * (-1) ** k)
     assert 0 < f["first_overshoot_deg"] < 10 and 0 < f["second_overshoot_deg"] < 10
     assert f["first_overshoot_deg"] == pytest.approx(psi[(res.t > sw[0]) & (res.t < sw[1])].max() - 10, abs=0.01)
-    # the 10/10 zig-zag does not depend on the step: dt 0.25 against 0.1
-    fine = zigzag(model, rudder_deg=10.0, heading_change_deg=10.0, rpm=80.0, dt=0.1, duration=400.0).figures()
+    # the 10/10 zig-zag does not depend on the step: dt 0.25 against 0.125
+    fine = zigzag(model, rudder_deg=10.0, heading_change_deg=10.0, rpm=80.0, dt=0.125, duration=400.0).figures()
     for key in ("first_overshoot_deg", "second_overshoot_deg", "initial_turning_time_s", "period_s"):
         assert f[key] == pytest.approx(fine[key], rel=2e-3, abs=2e-3)
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import os
 import tomllib
 from dataclasses import dataclass
@@ -123,10 +124,12 @@ class ManoeuvringCoefficients:
         for key, val in vals.items():
             if val is None:
                 continue
-            if not isinstance(val, (int, float)) or not math.isfinite(val):
+            if isinstance(val, bool) or not isinstance(val, numbers.Real) or not math.isfinite(val):
                 raise CoefficientError(f"loading {key} = {val!r} must be a finite number")
             if key != "gm" and val <= 0.0:
                 raise CoefficientError(f"loading {key} = {val!r} must be > 0")
+            vals[key] = float(val)
+        mass_kg, gm, kxx, kzz, draught = (vals[k] for k in ("mass_kg", "gm", "kxx", "kzz", "draught"))
         scale = 0.5 * p["rho"] * p["L"] ** 3
         if mass_kg is not None:
             i["m"] = mass_kg / scale

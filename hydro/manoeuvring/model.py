@@ -23,6 +23,7 @@ with the cubic hull polynomials P_Y, P_K, P_N, and
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from types import SimpleNamespace
 
@@ -166,11 +167,7 @@ class ManoeuvringModel:
         terms = (v, r, p, phi, vv * v, rr * r, vv * r, v * rr, vv * phi, v * ff, rr * phi, r * ff)
 
         def poly(k):
-            out = 0.0
-            for coef, term in zip(self._poly[k], terms):
-                if coef != 0.0:
-                    out = out + coef * term
-            return out
+            return sum(map(operator.mul, self._poly[k], terms))
 
         ur = u * r
         X = (c.Xuu * u * u + (1.0 - c.t) * T + c.Xvr * v * r + c.Xvv * vv + c.Xrr * rr + c.Xphiphi * ff
@@ -238,10 +235,10 @@ class ManoeuvringModel:
             xs, cs = tuple(float(q) for q in x), (float(c[0]), float(c[1]))
         return np.array(self._step_scalar(xs, cs, float(dt)))
 
-    def simulate(self, state0, command, dt: float, duration: float, callback=None) -> tuple[np.ndarray, np.ndarray]:
-        """Fixed-step RK4 run from state0 for `duration` s. command: a (2,) command held throughout, or a function
-        (t, state) -> command called once per step. callback(t, state, command) -> new command or None may switch
-        commands between steps. Returns (t [s], states (n_steps + 1, 10))."""
+    def simulate(self, state0, command, dt: float, duration: float) -> tuple[np.ndarray, np.ndarray]:
+        """Fixed-step RK4 run from state0 for `duration` s (rounded to whole steps of dt). command: a (2,) command
+        held throughout, or a function (t, state) -> command called at the start of every step (held over it).
+        Returns (t [s], states (n_steps + 1, 10))."""
         if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) \
                 or duration <= 0.0:
             raise ValueError(f"duration = {duration!r} s must be a finite number > 0")
