@@ -129,12 +129,12 @@ def test_derivatives_match_reference_at_random_states(model):
     ref = np.array([oracle_rates(a, b) for a, b in zip(x, cmd)])
     lib_batch = model.derivatives(x, cmd)
     lib_single = np.array([model.derivatives(a, b) for a, b in zip(x, cmd)])
-    # the same formulas in another order: round-off only. Each component against its own size over the sample
-    # (a component's terms partly cancel, so a relative error of ~1e-13 of the terms is the round-off floor).
+    # the same formulas in another order: round-off only (measured <= 5e-16 of each component's size over the
+    # sample). Each component against its own size; 1e-12 leaves room for cancellation among a force's terms.
     scale = np.max(np.abs(ref), axis=0)
     for name, lib in (("batch", lib_batch), ("single", lib_single)):
         err = np.abs(lib - ref)
-        assert np.all(err <= 1e-10 * scale + 1e-10 * np.abs(ref)), (name, (err / scale).max(axis=0))
+        assert np.all(err <= 1e-12 * scale), (name, (err / scale).max(axis=0))
 
 
 def _oracle_run(x0, cmd, t_eval):
@@ -147,14 +147,18 @@ def _oracle_run(x0, cmd, t_eval):
 def test_turning_circle_matches_reference_integration(model):
     """10 deg turning circle over 400 s (past 180 deg of heading change): library RK4 at dt = 0.2 s against the
     reference equations integrated by DOP853 at rtol 1e-11. The difference is the RK4 truncation error: it must
-    shrink ~16x when dt is halved (4th order), and be below 2 cm in position and 1e-5 rad in heading."""
+    shrink ~16x when dt is halved (4th order; > 8x asserted), and be below 0.1 mm in position and 1e-7 rad in
+    heading (measured 3e-6 m and 3e-9 rad: a 30x margin for other platforms' round-off in the reference)."""
     res = turning_circle(model, rudder_deg=10.0, rpm=80.0, dt=0.2, duration=400.0)
     ref = _oracle_run(res.states[0], (10 * DEG, 80.0), res.t)
     half = turning_circle(model, rudder_deg=10.0, rpm=80.0, dt=0.1, duration=400.0)
     e1 = np.abs(res.states - ref).max(axis=0)
     e2 = np.abs(half.states[::2] - ref).max(axis=0)
-    assert e1[3:5].max() < 0.02 and e1[5] < 1e-5, e1
-    assert e1[[0, 1, 2, 5, 6, 7]].max() < 1e-5, e1
+    assert e1[3:5].max() < 1e-4 and e1[5] < 1e-7, e1
+    assert e1[[0, 1, 6]].max() < 1e-6 and e1[[2, 7]].max() < 1e-7, e1
+    # the rudder angle leaves its rate limit inside a step at t = 1 s (a kink of the right-hand side, where RK4 is
+    # locally of low order): 5e-7 rad there, decaying with the servo's 1 s time constant
+    assert e1[8] < 2e-6, e1
     # order of convergence on the states that are not at round-off already
     ratio = e1[[3, 4, 5]] / e2[[3, 4, 5]]
     assert np.all(ratio > 8.0), ratio
