@@ -12,7 +12,7 @@ Z(omega_e, V0) xi = F(V0) with Z = -omega^2 M + H_rad + C is expanded about (ome
     dZ/dV0|_w = int [ i w L (w/g) c_cur + U L' (w/g) c_cur,pot ] T0 + [ i w L + U L' ] c1 T_V  dx
     dZ/dw     = -2 w M + int [ i L c1 + (i w L + U L') c1' ] T0 + (i w L + U L') c1 dT0/dw  dx,  c1' = (w/g) c_tau1
 
-with the sectional O(tau) coefficients of hydro/drift_section.py (c_cur = c_tau0 of eq. 37 including the
+with the sectional O(tau) coefficients of hydro/section/drift_problem.py (c_cur = c_tau0 of eq. 37 including the
 (g/w^2) d phi/dy pressure term, c_cur,pot its potential part, c_tau1 = 2 dc1/dK), T0 the section-velocity matrix of
 the zero-drift strip theory and T_V the lateral-current term of the relative velocity: (d/dt - V0 d/dy) acting on
 the vertical displacement xi3 + y xi4 - x xi5 gives -V0 xi4 in heave (the lateral analogue of STF's U xi5).

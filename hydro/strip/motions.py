@@ -5,8 +5,8 @@ amplitude. For a port-starboard symmetric ship the system splits exactly into he
 sway-roll-yaw (eqs. 9-11); solving it whole is the same thing and keeps the drift couplings in one place.
 
 Mass matrix about the origin (on the waterline, the z axis through G at z_G below the waterline):
-M22 = M33 = m, M44 = Ixx + m z_G^2 (Ixx about G), M55 = Iyy + m z_G^2, M66 = Izz, M24 = M42 = -m z_G,
-M26 = M62 = m x_G, M35 = M53 = -m x_G, M15 terms ignored (no surge).
+M22 = M33 = m, M44 = Ixx + m z_G^2 (Ixx about G), M55 = Iyy + m (x_G^2 + z_G^2), M66 = Izz + m x_G^2,
+M24 = M42 = -m z_G, M26 = M62 = m x_G, M35 = M53 = -m x_G, M46 = M64 = -m x_G z_G (hydro.ship.mass); surge left out.
 """
 
 from __future__ import annotations

@@ -162,6 +162,10 @@ class ShipMotionModel:
         self.fn_index = int(fn_index)
         self.g = float(tables.metadata["ship"]["g"])
         self.U = float(tables.speed[self.fn_index])
+        # the speed of the mean course [m/s]: the table's U unless a manoeuvring model sets it (set_course); it moves
+        # the ship and sets the encounter frequencies and V0, while A, B, F stay those of the table speed U
+        self.course_speed = self.U
+        self._v0_discretised = 0.0
         self.M = np.asarray(tables.M, float)
         self.C = np.asarray(tables.C, float)
         self.current_correction = current_correction
@@ -184,6 +188,7 @@ class ShipMotionModel:
         self.heading = math.radians(self._check_heading(init["heading_deg"]))
         self.beta0 = math.radians(self._check_beta(init["beta0_deg"]))
         self.north, self.east = float(init["north"]), float(init["east"])
+        self.course_speed = self.U
         nm = self.memory.n_states
         self.state = np.zeros(10 + nm)
         self._discretise()
@@ -229,9 +234,10 @@ class ShipMotionModel:
         mem = self.memory
         Minf = self.M + mem.A_inf
         Bd = mem.B_inf + self.B_visc
-        if self.current_correction and self.beta0 != 0.0:
+        V0 = self.lateral_velocity
+        self._v0_discretised = V0
+        if self.current_correction and V0 != 0.0:
             dA, dB = self._current_matrices()
-            V0 = -self.U * self.beta0
             Minf = Minf + V0 * dA
             Bd = Bd + V0 * dB
         Ctot = self.restoring_matrix()
@@ -267,7 +273,7 @@ class ShipMotionModel:
             return float(self.tables.omega_grid[self.tables.omega_grid.size // 2])
         c = self._components
         chi = self.heading - c.direction
-        we = c.omega + c.wavenumber * self.U * np.cos(chi)
+        we = c.omega + c.wavenumber * self.course_speed * np.cos(chi)
         p = c.amplitude**2
         return float(max(np.sum(p * np.abs(we)) / np.sum(p), self.tables.omega_grid[0]))
 
@@ -318,11 +324,30 @@ class ShipMotionModel:
     def set_heading(self, heading_deg: float):
         self.heading = math.radians(self._check_heading(heading_deg))
 
+    @property
+    def lateral_velocity(self) -> float:
+        """V0 = -U beta0 of the mean course [m/s] (eq. 3, U the course speed)."""
+        return -self.course_speed * self.beta0
+
+    def set_course(self, heading_deg: float, beta0_deg: float, speed: float, v0_tolerance: float = 0.0):
+        """The mean course of a manoeuvring ship: heading [deg], drift angle beta0 [deg] and speed U [m/s] (> 0).
+        The lateral-current correction of the radiation impedance (V0 dA, V0 dB) is re-discretised when V0 has
+        moved by more than v0_tolerance [m/s] since the last discretisation (0: at every change); the excitation
+        (tau, encounter frequencies) and the kinematics follow every call exactly."""
+        b = math.radians(self._check_beta(beta0_deg))
+        U = check_finite("course speed", speed)
+        if U <= 0:
+            raise InputError(f"course speed {U} m/s must be > 0")
+        self.heading = math.radians(self._check_heading(heading_deg))
+        self.beta0, self.course_speed = b, U
+        if self.current_correction and abs(self.lateral_velocity - self._v0_discretised) > v0_tolerance:
+            self._discretise()
+
     # ------------------------------------------------------------------ stepping
     def _course_velocity(self):
-        V0 = -self.U * self.beta0
+        U, V0 = self.course_speed, self.lateral_velocity
         ps = self.heading
-        return self.U * math.cos(ps) - V0 * math.sin(ps), self.U * math.sin(ps) + V0 * math.cos(ps)
+        return U * math.cos(ps) - V0 * math.sin(ps), U * math.sin(ps) + V0 * math.cos(ps)
 
     def _excitation_force(self) -> np.ndarray:
         if self._components is None:
@@ -332,7 +357,7 @@ class ShipMotionModel:
     def _component_forces(self) -> np.ndarray:
         """F1 + tau F_tau of every component at the present heading and drift, (n_components, 5) complex;
         recomputed only when the heading, the drift or the sea state change."""
-        key = (self.heading, self.beta0)
+        key = (self.heading, self.beta0, self.course_speed)
         if self._force_cache is None or self._force_cache[0] != key:
             self._force_cache = (key, self._compute_component_forces())
         return self._force_cache[1]
@@ -341,8 +366,8 @@ class ShipMotionModel:
         c = self._components
         chi = self.heading - c.direction
         F1, Ft = self._exc.at(chi)
-        we0 = c.omega + c.wavenumber * self.U * np.cos(chi)
-        tau = -self.U * self.beta0 * we0 / self.g
+        we0 = c.omega + c.wavenumber * self.course_speed * np.cos(chi)
+        tau = self.lateral_velocity * we0 / self.g
         return F1 + tau[:, None] * Ft
 
     def _amplitudes(self, t):
@@ -476,9 +501,9 @@ class ShipMotionModel:
         # wave-induced sway adds to the position along the ship's y axis (starboard)
         north = self.north - q[0] * math.sin(ps)
         east = self.east + q[0] * math.cos(ps)
-        V0 = -self.U * self.beta0
+        V0 = self.lateral_velocity
         return ModelOutputs(t=self.t, north=north, east=east, down=float(q[1]), roll=float(q[2]),
-                            pitch=float(q[3]), yaw=float(ps + q[4]), u=self.U, v=float(V0 + qd[0]),
+                            pitch=float(q[3]), yaw=float(ps + q[4]), u=self.course_speed, v=float(V0 + qd[0]),
                             w=float(qd[1]), p=float(qd[2]), q=float(qd[3]), r=float(qd[4]),
                             wave_elevation=self.wave_elevation(), motions=q.copy())
 
