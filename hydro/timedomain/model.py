@@ -128,18 +128,21 @@ class _Excitation:
 
     def at(self, chi):
         """(F1, F_tau) for components at relative directions chi (rad, any range): (n, 5) each."""
+        if getattr(self, "_FF", None) is None:  # F1 and F_tau side by side, interpolated in one pass
+            self._FF = np.concatenate([self.F1, self.Ft], axis=2)
+            self._mirror10 = np.concatenate([_MIRROR, -_MIRROR])
+            self._dg = np.diff(self.chi_grid)
+            self._n = np.arange(self.F1.shape[1])
         chi = (np.asarray(chi, float) + math.pi) % (2 * math.pi) - math.pi
-        mirror = chi < 0
         c = np.abs(chi)
         g = self.chi_grid
         j = np.clip(np.searchsorted(g, c) - 1, 0, g.size - 2)
-        w = ((c - g[j]) / (g[j + 1] - g[j]))[:, None]
-        n = np.arange(c.size)
-        F1 = (1 - w) * self.F1[j, n] + w * self.F1[j + 1, n]
-        Ft = (1 - w) * self.Ft[j, n] + w * self.Ft[j + 1, n]
-        F1 = np.where(mirror[:, None], _MIRROR * F1, F1)
-        Ft = np.where(mirror[:, None], -_MIRROR * Ft, Ft)
-        return F1, Ft
+        w = ((c - g[j]) / self._dg[j])[:, None]
+        n = self._n[:c.size] if c.size == self._n.size else np.arange(c.size)
+        lo = self._FF[j, n]
+        F = lo + w * (self._FF[j + 1, n] - lo)
+        F = np.where((chi < 0)[:, None], self._mirror10 * F, F)
+        return F[:, :5], F[:, 5:]
 
 
 class ShipMotionModel:
@@ -282,10 +285,16 @@ class ShipMotionModel:
         self._Ac, self._Bc = Ac, Bc
         self._partial = {}  # step length -> (Phi, G0, G1) for steps other than dt (advance_to)
         self.Phi, self.G0, self.G1 = foh_discretisation(Ac, Bc, self.dt)
-        # modal form of the step for block runs (run()): Phi = V diag(lam) V^-1
-        lam, V = np.linalg.eig(self.Phi)
-        cond = np.linalg.cond(V)
-        self._modal = (lam, V, np.linalg.inv(V)) if cond < 1e8 else None
+        self._modal_cache = None  # the modal form of run(), computed when a block run needs it
+
+    @property
+    def _modal(self):
+        """Modal form of the step for block runs (run()): Phi = V diag(lam) V^-1, or None if V is ill-conditioned."""
+        if self._modal_cache is None:
+            lam, V = np.linalg.eig(self.Phi)
+            cond = np.linalg.cond(V)
+            self._modal_cache = ((lam, V, np.linalg.inv(V)) if cond < 1e8 else None,)
+        return self._modal_cache[0]
 
     # ------------------------------------------------------------------ inputs
     def set_sea_state(self, components):
@@ -387,7 +396,7 @@ class ShipMotionModel:
             self._advance(self.dt, self.Phi, self.G0, self.G1)
         return self.outputs()
 
-    def advance_to(self, t_end: float, tol: float = 1e-9):
+    def advance_to(self, t_end: float, tol: float = 1e-9, outputs: bool = True):
         """Advance to time t_end (>= t) in steps of dt and, if t_end - t is not a whole number of steps, one shorter
         final step, discretised exactly like dt (first-order hold) and cached per step length. Any communication
         step of a co-simulation is therefore honoured exactly; steps shorter than dt only change the excitation's
@@ -411,7 +420,7 @@ class ShipMotionModel:
             self._advance(h, *mats)
         if abs(self.t - t_end) <= tol * max(1.0, abs(t_end)):
             self.t = float(t_end)  # no drift of the clock by rounding of the step sums
-        return self.outputs()
+        return self.outputs() if outputs else None
 
     def _advance(self, h, Phi, G0, G1):
         vn, ve = self._course_velocity()

@@ -270,12 +270,13 @@ class ShipSimulation:
         return 1.0
 
     # ------------------------------------------------------------------ time
-    def advance_to(self, t_end: float) -> ModelOutputs:
+    def advance_to(self, t_end: float, outputs: bool = True) -> ModelOutputs | None:
+        """Advance to t_end; the outputs there (None with outputs=False, for callers that read the state)."""
         t_end = _finite("time", t_end)
         if self._fade_end is not None and t_end > self._fade_end > self.model.t:
-            self.model.advance_to(self._fade_end)
+            self.model.advance_to(self._fade_end, outputs=False)
             self._collapse_fade()
-        out = self.model.advance_to(t_end)
+        out = self.model.advance_to(t_end, outputs=outputs)
         self._collapse_fade()
         return out
 

@@ -1,0 +1,290 @@
+"""A ship that is steered: the manoeuvring model (rudder and propeller, hydro.manoeuvring) gives the low-frequency
+motion, and the wave-frequency seakeeping model (hydro.timedomain) rides on it (docs/theory/coupling.md).
+
+    sim = SteeredShipSimulation.from_file("s175_multispeed.npz", dt=0.05, heading_deg=0.0, rpm=70.0)
+    sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=270.0), ramp_s=30.0)
+    sim.set_rudder(math.radians(10.0))
+    sim.advance_to(600.0)
+    sim.outputs()          # SteeredOutputs: the pose = low-frequency + wave-frequency motion, actuators, U, beta0
+
+Two time scales. At the start of every step of dt the manoeuvring state gives the seakeeping model its mean course:
+the speed U = u, the drift angle beta0 = -v/u (the paper's sign, V0 = -U beta0 = v) and the heading psi
+(hydro.manoeuvring.seakeeping_inputs); the manoeuvring model is stepped by RK4 with the commands held, the
+seakeeping model by its exact first-order hold. The published pose is the sum: position and heading of the
+manoeuvring model plus the wave-frequency sway and yaw, the manoeuvring heel plus the wave-frequency roll, heave and
+pitch from the seakeeping model alone. The wave-frequency motion does not feed back into the manoeuvring model (no
+mean wave drift forces, no added resistance).
+
+Speed as a state: the table holds several Froude numbers; one seakeeping model per table speed runs on the common
+mean course (each with the kinematics of the true speed: encounter frequencies, V0, tau) and the wave-frequency
+motion is their linear interpolation in U (weights w_k(U), exact at a table speed). U or beta0 outside the table's
+range is clamped for the hydrodynamic coefficients and reported once per excursion through `warnings` (a list of
+messages, and the `on_warning` callback); the kinematics keep the true speed, and a clamped beta0 also sets the V0
+of the encounter frequencies.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hydro.manoeuvring import ManoeuvringModel, load_coefficients, loading_from_ship, seakeeping_inputs
+from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
+from hydro.timedomain.frames import EnuPose, ned_to_enu
+from hydro.timedomain.model import InputError, ShipMotionModel, check_finite
+from hydro.timedomain.simulation import ShipSimulation, load_model_data
+
+__all__ = ["SteeredShipSimulation", "SteeredOutputs", "speed_weights", "V0_TOLERANCE"]
+
+#: the lateral-current correction of the radiation impedance is re-discretised when V0 has moved by more than this
+#: [m/s] (0.05 m/s: 0.4 deg of drift at 7 m/s); the excitation and the kinematics follow every step exactly
+V0_TOLERANCE = 0.05
+
+
+def speed_weights(speeds, U: float) -> tuple[np.ndarray, bool]:
+    """Linear-interpolation weights of the table speeds (increasing) at U, and whether U had to be clamped to
+    [speeds[0], speeds[-1]]. One table speed: weight 1 (clamped unless U equals it)."""
+    s = np.asarray(speeds, float)
+    w = np.zeros(s.size)
+    if s.size == 1:
+        w[0] = 1.0
+        return w, not math.isclose(U, s[0], rel_tol=1e-9)
+    clamped = U < s[0] * (1 - 1e-12) or U > s[-1] * (1 + 1e-12)
+    u = min(max(U, s[0]), s[-1])
+    k = int(np.clip(np.searchsorted(s, u) - 1, 0, s.size - 2))
+    f = (u - s[k]) / (s[k + 1] - s[k])
+    w[k], w[k + 1] = 1.0 - f, f
+    return w, clamped
+
+
+@dataclass(frozen=True)
+class SteeredOutputs:
+    """Outputs of the steered ship (NED earth frame, FRD body axes, SI units, angles in rad): the pose and body
+    velocities (low-frequency + wave-frequency), the wave elevation at the origin, and the manoeuvring quantities."""
+
+    t: float
+    north: float
+    east: float
+    down: float
+    roll: float
+    pitch: float
+    yaw: float
+    u: float
+    v: float
+    w: float
+    p: float
+    q: float
+    r: float
+    wave_elevation: float
+    rudder_angle: float        # delta [rad], + turns to starboard
+    shaft_rpm: float           # n [rpm]
+    speed: float               # U = u [m/s] of the manoeuvring model
+    drift_angle: float         # beta0 [rad], the paper's sign (V0 = -U beta0; < 0 drifting to starboard)
+    motions: np.ndarray        # wave-frequency (sway, heave, roll, pitch, yaw)
+    manoeuvring_state: np.ndarray  # (u, v, r, x_north, y_east, psi, p, phi, delta, n)
+
+
+class SteeredShipSimulation:
+    """The steered ship (see the module docstring). Inputs: rudder command [rad], shaft-speed command [rpm], waves.
+    `hold_mean_course(state)` freezes the manoeuvring model at a given state (a steady drift at a fixed heading):
+    for verification against the frequency domain."""
+
+    def __init__(self, tables, memories, coefficients: ManoeuvringCoefficients, dt: float = 0.05,
+                 heading_deg: float = 0.0, rpm: float | None = None, north: float = 0.0, east: float = 0.0,
+                 on_warning=None):
+        self.dt = check_finite("dt", dt)
+        if not 0 < self.dt <= 1.0:
+            raise InputError(f"time step dt = {self.dt} s must lie in (0, 1] s")
+        self.tables = tables
+        self.speeds = np.asarray(tables.speed, float)
+        if self.speeds.size > 1 and np.any(np.diff(self.speeds) <= 0):
+            raise InputError("the table's speeds must increase with the Froude number index")
+        if len(memories) != self.speeds.size:
+            raise InputError(f"{len(memories)} memory fits for {self.speeds.size} table speeds")
+        self.manoeuvring = ManoeuvringModel(coefficients)
+        self.manoeuvring.check_dt(self.dt)
+        heading = check_finite("heading_deg", heading_deg)
+        if rpm is None:  # the shaft speed whose straight run has the table's (middle) speed
+            rpm = self._rpm_for_speed(float(self.speeds[self.speeds.size // 2]))
+        rpm = check_finite("rpm", rpm)
+        self._initial = dict(heading_deg=heading, rpm=rpm, north=check_finite("north", north),
+                             east=check_finite("east", east))
+        # one ShipSimulation per table speed: its model, sea-state handling and checks
+        self.wave_models = [ShipSimulation(tables, m, dt=self.dt, fn_index=k, heading_deg=heading)
+                            for k, m in enumerate(memories)]
+        self.on_warning = on_warning
+        self.warnings: list[str] = []
+        self._excursion = {"speed": False, "drift": False}
+        self.course_log = None  # a list to record the mean course given to the seakeeping models (tests)
+        self.reset()
+
+    @classmethod
+    def from_file(cls, path: str, coefficients="container_son_nomoto", loading: str = "ship", r2_target=0.99999,
+                  **kwargs) -> "SteeredShipSimulation":
+        """From a table file (one memory fit per table speed, cached per file content) and a manoeuvring
+        coefficient set (built-in name or TOML path, or a ManoeuvringCoefficients). loading: "ship" (mass, GM,
+        kxx, kzz of the table's ship, the hydrodynamic derivatives as given) or "source" (the set's own loading)."""
+        data = [load_model_data(path, fn_index=0, r2_target=r2_target)]
+        n = data[0].tables.fn.size
+        data += [load_model_data(path, fn_index=k, r2_target=r2_target) for k in range(1, n)]
+        coeffs = coefficients if isinstance(coefficients, ManoeuvringCoefficients) else load_coefficients(coefficients)
+        if loading == "ship":
+            coeffs = loading_from_ship(coeffs, _TableShip(data[0].tables.metadata["ship"]))
+        elif loading != "source":
+            raise InputError(f"loading must be 'ship' or 'source', got {loading!r}")
+        return cls(data[0].tables, [d.memory for d in data], coeffs, **kwargs)
+
+    def _rpm_for_speed(self, U: float) -> float:
+        """The shaft speed [rpm] of a straight run at speed U (bisection on straight_run_speed)."""
+        m = self.manoeuvring
+        lo, hi = 1.0, float(m.actuators.shaft_max_rpm)
+        if U >= m.straight_run_speed(hi):
+            return hi
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if m.straight_run_speed(mid) < U:
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
+    # ------------------------------------------------------------------ state
+    def reset(self):
+        """Back to the initial straight run (the constructor's heading, shaft speed and position), calm water."""
+        init = self._initial
+        x = self.manoeuvring.straight_run_state(init["rpm"], math.radians(init["heading_deg"]))
+        x[3], x[4] = init["north"], init["east"]
+        self.state = x
+        self.command = np.array([0.0, init["rpm"]])
+        self._held = None
+        self.t = 0.0
+        for s in self.wave_models:
+            s.reset()
+        self._apply_course()
+
+    @property
+    def max_drift_deg(self) -> float:
+        return self.wave_models[0].max_drift_deg
+
+    # ------------------------------------------------------------------ inputs
+    def set_rudder(self, rudder_command_rad: float):
+        """Rudder command [rad] (+ to starboard); saturated at the rudder limit by the steering gear model."""
+        c = self.manoeuvring.check_command([rudder_command_rad, self.command[1]])
+        self.command = c.astype(float)
+
+    def set_rpm(self, rpm_command: float):
+        """Shaft-speed command [rpm] (>= 0); saturated at the shaft-speed limit by the engine model."""
+        c = self.manoeuvring.check_command([self.command[0], rpm_command])
+        self.command = c.astype(float)
+
+    def set_waves(self, spec, ramp_s: float = 30.0):
+        """The sea state (hydro.timedomain.simulation.RegularWaveSpec / IrregularSeaSpec / None), as
+        ShipSimulation.set_waves, for every speed's seakeeping model."""
+        self.wave_models[0].check_waves(spec)
+        for s in self.wave_models:
+            s.set_waves(spec, ramp_s=ramp_s)
+
+    def hold_mean_course(self, state=None):
+        """Freeze the manoeuvring model at `state` (10 values, see hydro.manoeuvring.STATE_NAMES; default the
+        present one): u, v, r, p, phi, delta, n stay, the position moves with the held velocity, the heading with
+        the held r. None releases it (call release_mean_course)."""
+        x = self.manoeuvring.check_state(self.state if state is None else state).astype(float)
+        self._held = x.copy()
+        self.state = x.copy()
+        self._apply_course()
+
+    def release_mean_course(self):
+        self._held = None
+
+    # ------------------------------------------------------------------ stepping
+    def _warn(self, key: str, active: bool, message: str):
+        if active and not self._excursion[key]:
+            self.warnings.append(message)
+            if self.on_warning is not None:
+                self.on_warning(message)
+        self._excursion[key] = active
+
+    def _apply_course(self):
+        """The mean course of the manoeuvring state to every seakeeping model (clamped for the coefficients)."""
+        sk = seakeeping_inputs(self.state)
+        w, clamped = speed_weights(self.speeds, sk.U)
+        self._warn("speed", clamped, f"t = {self.t:.2f} s: speed {sk.U:.3f} m/s outside the table's speeds "
+                                     f"{self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the wave-frequency "
+                                     "coefficients are those of the nearest table speed")
+        lim = self.max_drift_deg
+        b = sk.beta0_deg
+        self._warn("drift", abs(b) > lim, f"t = {self.t:.2f} s: drift angle {b:.2f} deg beyond the table's "
+                                          f"+-{lim:g} deg: the wave-frequency model uses {math.copysign(lim, b):g} deg")
+        b = max(-lim, min(lim, b))
+        for s in self.wave_models:
+            s.model.set_course(sk.heading_deg, b, sk.U, v0_tolerance=V0_TOLERANCE)
+        self.weights = w
+        if self.course_log is not None:
+            self.course_log.append((self.t, sk.U, b, sk.heading_deg))
+
+    def _step_manoeuvring(self, h: float):
+        if self._held is None:
+            self.state = self.manoeuvring.step(self.state, self.command, h)
+            return
+        x = self._held
+        u, v, r = x[0], x[1], x[2]
+        psi = self.state[5]
+        self.state = x.copy()
+        self.state[3] += h * (u * math.cos(psi) - v * math.sin(psi))
+        self.state[4] += h * (u * math.sin(psi) + v * math.cos(psi))
+        self.state[5] = psi + h * r
+        self._held = self.state.copy()
+
+    def advance_to(self, t_end: float) -> SteeredOutputs:
+        """Advance to t_end (>= t) in steps of dt (a shorter last step if needed)."""
+        t_end = check_finite("time", t_end)
+        if t_end < self.t - 1e-9:
+            raise InputError(f"target time {t_end} lies before the model time {self.t}")
+        while t_end - self.t > 1e-9:
+            h = min(self.dt, t_end - self.t)
+            self._apply_course()
+            self._step_manoeuvring(h)
+            t_next = self.t + h if t_end - (self.t + h) > 1e-9 else t_end
+            for s in self.wave_models:
+                s.advance_to(t_next, outputs=False)
+            self.t = t_next
+        return self.outputs()
+
+    # ------------------------------------------------------------------ outputs
+    def wave_frequency(self):
+        """Speed-interpolated wave-frequency (sway, heave, roll, pitch, yaw) and their rates, and the wave
+        elevation at the origin."""
+        q = np.zeros(5)
+        qd = np.zeros(5)
+        for wk, s in zip(self.weights, self.wave_models):
+            if wk:
+                q += wk * s.model.state[0:5]
+                qd += wk * s.model.state[5:10]
+        return q, qd, self.wave_models[0].model.wave_elevation()
+
+    def outputs(self) -> SteeredOutputs:
+        x = self.state
+        q, qd, eta = self.wave_frequency()
+        psi = x[5]
+        sk = seakeeping_inputs(x)
+        return SteeredOutputs(
+            t=self.t, north=float(x[3] - q[0] * math.sin(psi)), east=float(x[4] + q[0] * math.cos(psi)),
+            down=float(q[1]), roll=float(x[7] + q[2]), pitch=float(q[3]), yaw=float(psi + q[4]),
+            u=float(x[0]), v=float(x[1] + qd[0]), w=float(qd[1]), p=float(x[6] + qd[2]), q=float(qd[3]),
+            r=float(x[2] + qd[4]), wave_elevation=float(eta), rudder_angle=float(x[8]), shaft_rpm=float(x[9]),
+            speed=float(sk.U), drift_angle=float(sk.beta0), motions=q.copy(), manoeuvring_state=x.copy())
+
+    def enu(self) -> EnuPose:
+        o = self.outputs()
+        return ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
+
+
+class _TableShip:
+    """The loading of a table's ship (its metadata) in the shape loading_from_ship reads."""
+
+    def __init__(self, meta: dict):
+        self.name = meta.get("name", "?")
+        self.mass, self.gm, self.kxx, self.kzz = (float(meta[k]) for k in ("mass", "gm", "kxx_used", "kzz"))
+        self.hull = type("Hull", (), {"draft": float(meta["draft"])})()
