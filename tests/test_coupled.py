@@ -1,0 +1,242 @@
+"""The steered ship (hydro/coupled.py): manoeuvring model + wave-frequency seakeeping, docs/theory/coupling.md.
+
+Checks: calm water with the rudder at zero is the straight run; the seakeeping models receive the manoeuvring
+course at every step; a rudder step turns to starboard in NED and in REP 103; with the mean course held at a table
+speed the coupled model IS the single-speed model; its steady state in a regular beam sea against the table's
+frequency-domain motions; the speed interpolation against a table built at an intermediate speed; clamps, warnings
+and bad commands."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hydro.coupled import SteeredShipSimulation, speed_weights
+from hydro.manoeuvring import seakeeping_inputs
+from hydro.timedomain.simulation import RegularWaveSpec, ShipSimulation, load_model_data
+
+FNS = (0.12, 0.15, 0.18)
+FN_MID = 0.135
+LAM = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
+
+
+def _table(tmp_path_factory, fns, name):
+    from hydro.ship import load_ship
+    from hydro.tables import build_tables, save_tables
+
+    ship = load_ship("s175")
+    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (LAM * ship.lpp)))
+    t = build_tables(ship, list(fns), omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical", progress=None)
+    p = tmp_path_factory.mktemp(name) / f"{name}.npz"
+    save_tables(t, str(p))
+    return str(p)
+
+
+@pytest.fixture(scope="module")
+def multi_speed_path(tmp_path_factory):
+    """A small three-speed S-175 table (Fn 0.12, 0.15, 0.18; 9 frequencies, 13 headings)."""
+    return _table(tmp_path_factory, FNS, "s175_three_speeds")
+
+
+@pytest.fixture(scope="module")
+def steered(multi_speed_path):
+    return SteeredShipSimulation.from_file(multi_speed_path, dt=0.1)
+
+
+def _fresh(sim, heading_deg=0.0):
+    sim._initial["heading_deg"] = heading_deg
+    sim.reset()
+    sim.set_waves(None)
+    sim.warnings.clear()
+    sim.course_log = None
+    return sim
+
+
+def test_speed_weights_interpolate_and_clamp():
+    w, c = speed_weights([5.0, 6.0, 7.0], 6.25)
+    assert np.allclose(w, [0.0, 0.75, 0.25]) and not c
+    w, c = speed_weights([5.0, 6.0, 7.0], 6.0)
+    assert np.allclose(w, [0.0, 1.0, 0.0]) and not c
+    w, c = speed_weights([5.0, 6.0, 7.0], 4.0)
+    assert np.allclose(w, [1.0, 0.0, 0.0]) and c
+    w, c = speed_weights([6.0], 6.5)
+    assert np.allclose(w, [1.0]) and c
+
+
+def test_calm_water_with_the_rudder_at_zero_is_the_straight_run(steered):
+    sim = _fresh(steered, heading_deg=30.0)
+    u0 = sim.state[0]
+    o = sim.advance_to(200.0)
+    x = o.manoeuvring_state
+    assert abs(x[1]) < 1e-12 and abs(x[2]) < 1e-12 and abs(x[6]) < 1e-12 and abs(x[7]) < 1e-12
+    assert abs(o.yaw - math.radians(30.0)) < 1e-12 and abs(o.roll) < 1e-12 and abs(o.down) < 1e-12
+    assert np.all(o.motions == 0.0) and o.wave_elevation == 0.0
+    assert o.north == pytest.approx(u0 * 200.0 * math.cos(math.radians(30.0)), rel=1e-9)
+    assert o.east == pytest.approx(u0 * 200.0 * math.sin(math.radians(30.0)), rel=1e-9)
+    assert not sim.warnings
+
+
+def test_the_seakeeping_models_receive_the_manoeuvring_course_at_every_step(steered):
+    sim = _fresh(steered)
+    sim.set_waves(RegularWaveSpec(1.0, 10.0, direction_deg=270.0), ramp_s=10.0)
+    sim.set_rudder(math.radians(10.0))
+    sim.course_log = []
+    states = []
+    for k in range(1, 601):
+        states.append(sim.state.copy())  # the state at the start of the step k
+        sim.advance_to(0.1 * k)
+    log = sim.course_log
+    assert len(log) == len(states) == 600
+    for (t, U, b, h), x in zip(log, states):
+        sk = seakeeping_inputs(x)
+        assert U == sk.U and h == sk.heading_deg and b == pytest.approx(sk.beta0_deg, abs=1e-12)
+    for s in sim.wave_models:  # and the models hold the last one
+        assert s.model.course_speed == log[-1][1] and math.degrees(s.model.beta0) == pytest.approx(log[-1][2])
+    assert max(b for _, _, b, _ in log) > 3.0  # the turn did develop a drift angle
+
+
+def test_a_starboard_rudder_turns_to_starboard_in_ned_and_enu(steered):
+    sim = _fresh(steered)
+    sim.set_rudder(math.radians(10.0))
+    o = sim.advance_to(120.0)
+    assert o.yaw > math.radians(10.0) and o.r > 0 and o.east > 0  # NED: clockwise from north = to starboard
+    assert o.drift_angle > 0  # the paper's sign: moving to port at G in a starboard turn (v < 0)
+    assert o.roll < 0  # outward heel (to port) of this ship in a steady starboard turn
+    enu = sim.enu()
+    assert enu.yaw < math.radians(90.0) - math.radians(10.0)  # REP 103: counter-clockwise from east
+    assert enu.position[0] == pytest.approx(o.east) and enu.position[1] == pytest.approx(o.north)  # ENU x = east
+    assert enu.angular_velocity[2] < 0  # FLU: a starboard turn is a negative yaw rate about z up
+
+
+def test_rudder_and_shaft_limits_and_bad_commands(steered):
+    sim = _fresh(steered)
+    sim.set_rudder(math.radians(40.0))  # saturated by the steering gear
+    rud = []
+    for k in range(1, 101):
+        rud.append(sim.advance_to(0.1 * k).rudder_angle)
+    rud = np.array(rud)
+    lim = sim.manoeuvring.actuators.rudder_max
+    assert rud.max() <= lim + 1e-12 and rud.max() == pytest.approx(lim, rel=1e-3)  # the servo approaches it
+    assert np.max(np.diff(rud)) / 0.1 <= sim.manoeuvring.actuators.rudder_rate_max * (1 + 1e-9)
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="rudder"):
+            sim.set_rudder(bad)
+    with pytest.raises(ValueError, match="shaft"):
+        sim.set_rpm(-10.0)
+    before = sim.command.copy()
+    with pytest.raises(ValueError):
+        sim.set_rpm(float("nan"))
+    assert np.array_equal(sim.command, before)  # a refused command leaves the last good one
+
+
+def _held_state(sim, U, beta0_deg, heading_deg=0.0):
+    x = sim.manoeuvring.straight_run_state(60.0, math.radians(heading_deg))
+    x[0] = U
+    x[1] = -U * math.radians(beta0_deg)  # beta0 = -v/u
+    return x
+
+
+def _steady_amplitudes(t, series, omega_e, t_from):
+    m = t >= t_from
+    X = np.column_stack([np.cos(omega_e * t[m]), np.sin(omega_e * t[m]), np.ones(m.sum())])
+    coef, *_ = np.linalg.lstsq(X, series[m], rcond=None)
+    return float(np.hypot(coef[0], coef[1]))
+
+
+#: a 200-s switch-on keeps the 300-s course-keeping mode of sway and yaw unexcited (as in the every-DOF test of
+#: tests/test_timedomain.py); the steady state is fitted after FIT_FROM seconds
+RAMP, DURATION, FIT_FROM = 200.0, 900.0, 500.0
+
+
+def _held_run(sim, U, beta0_deg, period, duration=DURATION, chi_deg=90.0, ramp=RAMP):
+    x = _held_state(sim, U, beta0_deg)
+    sim.hold_mean_course(x)
+    sim.set_waves(RegularWaveSpec(1.0, period, direction_deg=(0.0 - chi_deg) % 360.0), ramp_s=ramp)
+    n = int(duration / 0.1)
+    t = np.empty(n)
+    q = np.empty((n, 5))
+    for k in range(n):
+        o = sim.advance_to(0.1 * (k + 1))
+        t[k], q[k] = o.t, o.motions
+    return t, q
+
+
+def test_held_course_at_a_table_speed_is_the_single_speed_model(steered, multi_speed_path):
+    sim = _fresh(steered)
+    U = float(sim.speeds[1])
+    t, q = _held_run(sim, U, -5.0, 11.6, duration=120.0, ramp=20.0)
+    assert np.allclose(sim.weights, [0.0, 1.0, 0.0])
+    data = load_model_data(multi_speed_path, fn_index=1)
+    ref = ShipSimulation(data.tables, data.memory, dt=0.1, fn_index=1, heading_deg=0.0, beta0_deg=-5.0)
+    ref.set_waves(RegularWaveSpec(1.0, 11.6, direction_deg=270.0), ramp_s=20.0)
+    qr = np.array([ref.advance_to(0.1 * (k + 1)).motions for k in range(t.size)])
+    assert np.max(np.abs(q - qr)) <= 1e-9 * np.max(np.abs(qr))
+
+
+@pytest.mark.parametrize("lam", [1.2])
+def test_held_course_steady_state_equals_the_frequency_domain_motions(steered, lam):
+    """Heave, roll and pitch of the coupled model with the course held (a steady drift beta0 = -5 deg at the table's
+    Fn 0.15, regular beam waves from port) against the table's RAO xi1 + tau xi_tau: within 3 % of each DOF's own
+    amplitude (sway and yaw differ from the free-ship RAO by the course-keeping springs, docs/theory/timedomain.md)."""
+    sim = _fresh(steered)
+    U = float(sim.speeds[1])
+    tab = sim.tables
+    period = 2 * math.pi / tab.omega[int(np.argmin(np.abs(tab.lambda_over_l - lam)))]
+    t, q = _held_run(sim, U, -5.0, period)
+    g = tab.metadata["ship"]["g"]
+    w = 2 * math.pi / period
+    k = w**2 / g
+    chi = math.radians(90.0)
+    V0 = -U * math.radians(-5.0)
+    omega_e = w + k * U * math.cos(chi) - k * math.sin(chi) * V0  # the true encounter frequency
+    j = int(np.argmin(np.abs(tab.omega - w)))
+    assert abs(tab.omega[j] - w) < 1e-3 * w, "the period must lie on the table grid"
+    i = int(np.argmin(np.abs(tab.chi_deg - 90.0)))
+    xi = tab.motions(-5.0, fn_index=1)[i, j]
+    for m, name in ((1, "heave"), (2, "roll"), (3, "pitch")):
+        amp = _steady_amplitudes(t, q[:, m], omega_e, FIT_FROM)
+        ref = abs(xi[m])
+        print(f"T {period} s {name}: coupled {amp:.5g}, frequency domain {ref:.5g}, {100 * (amp / ref - 1):+.2f} %")
+        assert amp == pytest.approx(ref, rel=0.03), name
+
+
+def test_speed_interpolation_error_at_an_intermediate_speed(steered, tmp_path_factory):
+    """Between table speeds (Fn 0.12 and 0.15) the coupled model's steady state against a single-speed model whose
+    table was built at Fn 0.135: the interpolation error per DOF (printed; bound documented in coupling.md)."""
+    mid = _table(tmp_path_factory, (FN_MID,), "s175_fn0135")
+    data = load_model_data(mid)
+    U = float(data.tables.speed[0])
+    sim = _fresh(steered)
+    t, q = _held_run(sim, U, -5.0, 11.6)
+    assert 0.0 < sim.weights[0] < 1.0 and 0.0 < sim.weights[1] < 1.0
+    ref = ShipSimulation(data.tables, data.memory, dt=0.1, heading_deg=0.0, beta0_deg=-5.0)
+    ref.set_waves(RegularWaveSpec(1.0, 11.6, direction_deg=270.0), ramp_s=RAMP)
+    qr = np.array([ref.advance_to(0.1 * (k + 1)).motions for k in range(t.size)])
+    g = data.tables.metadata["ship"]["g"]
+    w = 2 * math.pi / 11.6
+    omega_e = w + (w**2 / g) * (-1.0) * (-U * math.radians(-5.0))
+    slope = w**2 / g  # wave slope per metre of amplitude: the scale of the rotations
+    judged = 0
+    for m, name in enumerate(("sway", "heave", "roll", "pitch", "yaw")):
+        a = _steady_amplitudes(t, q[:, m], omega_e, FIT_FROM)
+        r = _steady_amplitudes(t, qr[:, m], omega_e, FIT_FROM)
+        size = r / (1.0 if m < 2 else slope)
+        print(f"Fn {FN_MID} {name}: interpolated {a:.5g}, own table {r:.5g}, {100 * (a / r - 1):+.3f} % "
+              f"(size {size:.3f} of the wave amplitude/slope)")
+        if size >= 0.02:  # the project's floor for judging a DOF (tests/test_timedomain.py every-DOF test)
+            judged += 1
+            assert a == pytest.approx(r, rel=0.01), name
+    assert judged >= 3
+
+
+def test_a_speed_outside_the_table_is_clamped_with_one_warning(steered):
+    sim = _fresh(steered)
+    got = []
+    sim.on_warning = got.append
+    sim.set_rpm(120.0)  # accelerates beyond the table's highest speed
+    for k in range(1, 3001):
+        sim.advance_to(0.1 * k)
+    sim.on_warning = None
+    assert sim.state[0] > sim.speeds[-1]
+    assert len(got) == 1 and "outside the table's speeds" in got[0] and sim.warnings == got
+    assert np.allclose(sim.weights, [0.0, 0.0, 1.0])
