@@ -1,7 +1,7 @@
 """FMI 2.0 co-simulation slave (pythonfmu) of the ship motion model: hydro.simulation.ShipSimulation driven by the
-FMU's inputs, no physics here. This file is copied into the FMU's resources/ folder by fmu/build.py together with
-the table file (resources/ship_tables.npz); it must stay self-contained (it imports numpy, hydro and pythonfmu only,
-all installed with the project into the Python the host runs the FMU in).
+FMU's inputs, no physics here. fmu/build.py copies this file into the FMU's resources/ folder together with the
+table (resources/ship_tables.npz), a copy of the pure-Python `hydro` package (resources/hydro) and a record of the
+build environment (resources/build_environment.json): see fmu/README.md, "Where it runs".
 
 Conventions (Open Simulation Platform vessel models): position north/east/down in the earth frame NED [m], Euler
 angles roll/pitch/yaw [rad] (yaw clockwise from north), body velocities u/v/w in FRD (x forward, y starboard, z down)
@@ -9,35 +9,65 @@ angles roll/pitch/yaw [rad] (yaw clockwise from north), body velocities u/v/w in
 definitions). Wave directions are compass directions the waves come FROM. See fmu/README.md for the variable table.
 
 Error behaviour: pythonfmu 0.7 turns any Python exception into fmi2Fatal and drops the Python object of the instance,
-so nothing here raises into the C layer. A bad input (NaN, drift angle beyond the table's range, a wave period outside
-the table, an unknown wave mode, ...) is refused by fmi2DoStep: it logs the reason with status fmi2Error (category
-logStatusError), returns fmi2Discard (the only non-OK status a pythonfmu slave can return without dying) and leaves
-the model state, its time and the last accepted inputs unchanged; the host may correct the input and redo the step
-from the same communication point. fmi2Reset re-creates the Python object (pythonfmu 0.7): parameters, inputs and
-state go back to their values after fmi2Instantiate.
+and only fmi2DoStep can return a non-OK status (fmi2Discard, by returning False). So nothing here raises into the C
+layer. A bad input, a call out of the FMI 2.0 calling sequence or a step beyond MAX_INTERNAL_STEPS is logged with
+status fmi2Error (category logStatusError) naming the call; fmi2DoStep then returns fmi2Discard and leaves the model
+state, its time and the last accepted inputs unchanged (a call that cannot return a status itself - a setter, a
+getter, fmi2ExitInitializationMode - makes the next fmi2DoStep return fmi2Discard once). fmi2Reset re-creates the
+Python object (pythonfmu 0.7): parameters, inputs and state go back to their values after fmi2Instantiate.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import platform
+import sys
+from operator import attrgetter
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
-from hydro.simulation import IrregularSeaSpec, RegularWaveSpec, ShipSimulation, load_model_data
-
-TABLE_FILE = "ship_tables.npz"   # name of the table in the FMU's resources folder
+TABLE_FILE = "ship_tables.npz"             # the table in the FMU's resources folder
+BUILD_ENV_FILE = "build_environment.json"  # the build environment's record (fmu/build.py)
+REQUIRED_MODULES = ("numpy", "scipy")      # what the bundled hydro package imports besides the standard library
 
 # a change of the drift angle re-discretises the model (~2 ms); hosts that interpolate a constant input (fmpy does)
 # jitter it by one ulp, so changes below this are ignored [deg]
 DRIFT_DEADBAND_DEG = 1e-9
 
+# the most internal steps of dt one fmi2DoStep may take (~3 s of computing at ~30 us per step): a longer
+# communication step (e.g. doStep(0, 1e7) at dt = 0.05 s) is refused with fmi2Discard instead of hanging the host
+MAX_INTERNAL_STEPS = 100_000
+
 WAVE_MODES = {0: "calm", 1: "regular", 2: "JONSWAP", 3: "Pierson-Moskowitz"}
 
-# name -> (causality, variability, unit, default, description); the order is the value-reference order.
-# unit None: dimensionless. Units are added to modelDescription.xml by fmu/build.py (pythonfmu 0.7 has none).
+# limits of the inputs that do not depend on the table (fmu/README.md gives the reasons): name -> (min, max)
+TWO_PI = 2.0 * math.pi
+HEADING_LIMIT = 1000.0 * TWO_PI       # not wrapped; 1000 turns keep sin/cos accurate to 1e-12 rad
+FIXED_INPUT_LIMITS = {
+    "heading": (-HEADING_LIMIT, HEADING_LIMIT),
+    "wave_mode": (0, 3),
+    "wave_direction": (-TWO_PI, TWO_PI),
+    "wave_spreading": (0.0, 1000.0),  # s = 1000: directional spread ~2.6 deg; 0 is the long-crested sea
+    "wave_gamma": (1.0, 10.0),
+}
+# the parameters' limits (the model's checks; FMI min/max are inclusive, so dt > 0 is declared as min 0)
+PARAMETER_LIMITS = {
+    "dt": (0.0, 1.0),
+    "heading0": (-HEADING_LIMIT, HEADING_LIMIT),
+    "seed": (0, 2**31 - 1),
+    "n_frequencies": (1, 5000),
+    "n_directions": (1, 101),
+    "wave_ramp_time": (0.0, None),
+}
+EXCLUSIVE_MIN = {"dt", "wave_hs"}     # declared min 0, but 0 itself is refused
+
+# name -> (type, unit, default, description); the order is the value-reference order.
+# unit None: dimensionless. Units and min/max are added to modelDescription.xml by fmu/build.py (pythonfmu 0.7
+# declares neither).
 PARAMETERS = {
     "dt": ("Real", "s", 0.05, "internal time step of the model (any communication step is sub-stepped exactly)"),
     "heading0": ("Real", "rad", 0.0, "initial heading, clockwise from north; the input 'heading' follows it "
@@ -77,6 +107,7 @@ OUTPUTS = {
     "wave_elevation": ("m", "wave elevation at the ship's origin (up positive)"),
 }
 WAVE_INPUTS = tuple(k for k in INPUTS if k.startswith("wave_"))
+_output_values = attrgetter(*OUTPUTS)
 
 
 def variable_units() -> dict:
@@ -85,6 +116,77 @@ def variable_units() -> dict:
     units.update({k: v[1] for k, v in INPUTS.items()})
     units.update({k: v[0] for k, v in OUTPUTS.items()})
     return units
+
+
+def platform_tag() -> str:
+    """The interpreter's ABI and platform, e.g. 'cpython-311 linux x86_64': compiled packages (numpy, scipy) of
+    one environment import only into an interpreter with the same tag."""
+    return f"{sys.implementation.cache_tag} {sys.platform} {platform.machine()}"
+
+
+def _import_model():
+    """Import hydro.simulation: from the host's environment if it has numpy and scipy, else from the build
+    environment recorded next to this file (its site-packages appended to sys.path). Returns (module, None) or
+    (None, the reason it cannot be imported); never raises (a failure here must not kill the host)."""
+    try:
+        from hydro import simulation
+        return simulation, None
+    except ImportError as exc:
+        first = f"{type(exc).__name__}: {exc}"
+    here = os.path.dirname(os.path.abspath(__file__))
+    record = os.path.join(here, BUILD_ENV_FILE)
+    try:
+        with open(record, encoding="utf-8") as fh:
+            env = json.load(fh)
+        paths = [str(p) for p in env["site_packages"]]
+        tag = str(env["platform_tag"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        return None, f"cannot import the model ({first}); no usable build-environment record {record!r} ({exc})"
+    host = f"this host runs Python {platform.python_version()} ({sys.executable}, {platform_tag()})"
+    if tag != platform_tag():
+        return None, (f"cannot import the model ({first}); the FMU was built with {tag} "
+                      f"(Python {env.get('python_version', '?')}), {host}: run it with the same Python minor version "
+                      f"and platform, or install {', '.join(REQUIRED_MODULES)} into the host's environment")
+    missing = [p for p in paths if not os.path.isdir(p)]
+    if missing:
+        return None, (f"cannot import the model ({first}); the build environment's site-packages {missing} do not "
+                      f"exist on this machine ({host}): rebuild the FMU here or install "
+                      f"{', '.join(REQUIRED_MODULES)} into the host's environment")
+    for p in paths:
+        if p not in sys.path:
+            sys.path.append(p)            # after the host's own paths: the host's packages keep precedence
+    import importlib
+    importlib.invalidate_caches()
+    try:
+        from hydro import simulation
+        return simulation, None
+    except ImportError as exc:
+        return None, (f"cannot import the model ({first}), nor with the build environment's site-packages {paths} "
+                      f"({type(exc).__name__}: {exc}); {host}")
+
+
+_MODEL, IMPORT_ERROR = _import_model()
+
+
+def input_limits(sim) -> dict:
+    """name -> (min, max) of every input for a ShipSimulation: the table's drift range and periods, the steepness
+    limit at the longest period (the largest amplitude / Hs any period admits), and FIXED_INPUT_LIMITS. The table
+    bounds are moved inward by 1e-12 (relative) so that the declared values themselves are accepted."""
+    tlo, thi = sim.period_range
+    g = float(sim.tables.metadata["ship"]["g"])
+    lam_max = g * thi**2 / TWO_PI
+    steep = _MODEL.MAX_STEEPNESS
+    shrink = 1.0 - 1e-12
+    drift = math.radians(sim.max_drift_deg)
+    limits = {
+        "drift_angle": (-drift, drift),
+        "wave_amplitude": (0.0, steep * lam_max / 2.0 * shrink),   # H/lambda <= 1/7 at the longest period
+        "wave_period": (tlo / shrink, thi * shrink),
+        "wave_hs": (0.0, steep * lam_max / 4.0 * shrink),          # 4 Hs / lambda_p <= 1/7 at the longest Tp
+        "wave_tp": (tlo / shrink, thi * shrink),
+    }
+    limits.update(FIXED_INPUT_LIMITS)
+    return {k: limits[k] for k in INPUTS}
 
 
 class _Refused(Exception):
@@ -101,6 +203,11 @@ def _finite(name, value):
     return v
 
 
+# FMI 2.0 co-simulation states (the standard's state machine, as far as this slave tracks it)
+INSTANTIATED, INITIALISATION, STEPPING, TERMINATED = ("instantiated", "initialization mode",
+                                                      "initialized (stepping)", "terminated")
+
+
 class ShipMotions(Fmi2Slave):
     """Wave-induced motions of a laterally drifting ship (hydro time-domain model) as an FMI 2.0 co-simulation slave."""
 
@@ -112,51 +219,87 @@ class ShipMotions(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, (typ, _unit, default, _doc) in PARAMETERS.items():
-            setattr(self, name, default)
-        for name, (typ, _unit, default, _doc, _cont) in INPUTS.items():
-            setattr(self, name, default)
+        self._state = INSTANTIATED
         self._heading_set = False          # 'heading' follows heading0 until the host sets it
-        self._error = None                 # a configuration error found at fmi2ExitInitializationMode
-        self._call_error = None            # a failed get/set call (wrong type or value reference) to report
+        self._error = None                 # why the instance cannot step (configuration, model not importable)
+        self._call_error = None            # a refused call (wrong type, state or variable) to report at fmi2DoStep
+        self._dirty = True                 # an input changed since the last accepted fmi2DoStep
         self._t_start = 0.0                # host time of the model's t = 0 (fmi2SetupExperiment)
         self._applied = None               # the last accepted (drift, heading, wave-input tuple)
         self._applied_spec = None
         self._sim = None
+        self._limits = dict(PARAMETER_LIMITS)
 
-        for name, (typ, unit, default, doc) in PARAMETERS.items():
-            cls = Real if typ == "Real" else Integer
-            self.register_variable(cls(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                                       initial=Fmi2Initial.exact, description=doc))
-        for name, (typ, unit, default, doc, continuous) in INPUTS.items():
-            cls = Real if typ == "Real" else Integer
-            var = cls(name, causality=Fmi2Causality.input, description=doc,
-                      variability=Fmi2Variability.continuous if continuous else Fmi2Variability.discrete)
-            if name == "heading":
-                var.setter = self._set_heading_input
-            self.register_variable(var)
-        for name, (unit, doc) in OUTPUTS.items():
-            self.register_variable(Real(name, causality=Fmi2Causality.output, initial=Fmi2Initial.exact,
-                                        description=doc, getter=(lambda n=name: self._out[n])))
+        # value reference -> (name, causality) per type; the values the getters return, per value reference
+        self._real_vars, self._int_vars = {}, {}
+        self._reals, self._ints = {}, {}
+        for name, (typ, _unit, default, doc) in PARAMETERS.items():
+            setattr(self, name, default)
+            self._register(name, typ, Fmi2Causality.parameter, doc, variability=Fmi2Variability.fixed,
+                           initial=Fmi2Initial.exact)
+        for name, (typ, _unit, default, doc, continuous) in INPUTS.items():
+            setattr(self, name, default)
+            self._register(name, typ, Fmi2Causality.input, doc,
+                           variability=Fmi2Variability.continuous if continuous else Fmi2Variability.discrete)
+        for name, (_unit, doc) in OUTPUTS.items():
+            self._register(name, "Real", Fmi2Causality.output, doc, initial=Fmi2Initial.exact)
+        self._vr = {v.name: vr for vr, v in self.vars.items()}
+        self._out_vrs = tuple(self._vr[n] for n in OUTPUTS)
 
+        if IMPORT_ERROR is not None:
+            # the host's Python cannot import the model: the instance exists (hosts that do not check for a NULL
+            # instance would crash), refuses every step and says why
+            self._error = f"the model is not available in this host: {IMPORT_ERROR}"
+            self._set_outputs([math.nan] * len(OUTPUTS))
+            self._refuse(self._error)
+            return
         self._table = os.path.join(str(self.resources), TABLE_FILE)
         # shared per table content (hydro.simulation); a missing/corrupt table is a broken FMU: fmi2Instantiate fails
-        self._data = load_model_data(self._table)
-        self._out = {}
+        self._data = _MODEL.load_model_data(self._table)
         self._make_simulation()                  # the start values of the outputs: the default initial state
+        self._limits.update(input_limits(self._sim))
+        for name in ("wave_amplitude", "wave_period", "wave_hs", "wave_tp"):  # defaults inside this table's range
+            lo, hi = self._limits[name]
+            self._store(name, min(max(getattr(self, name), lo), hi))
+
+    def _register(self, name, typ, causality, doc, **kw):
+        cls = Real if typ == "Real" else Integer
+        var = cls(name, causality=causality, description=doc, getter=(lambda n=name: self._value(n)),
+                  setter=(lambda v, n=name: self._store(n, v)), **kw)
+        self.register_variable(var)
+        table = self._real_vars if typ == "Real" else self._int_vars
+        table[var.value_reference] = (name, causality)
+        values = self._reals if typ == "Real" else self._ints
+        values[var.value_reference] = getattr(self, name) if causality != Fmi2Causality.output else math.nan
+
+    def _value(self, name):
+        vr = self._vr[name]
+        return self._reals[vr] if vr in self._reals else self._ints[vr]
+
+    def _store(self, name, value):
+        setattr(self, name, value)
+        vr = self._vr[name]
+        (self._reals if vr in self._reals else self._ints)[vr] = value
+
+    def _set_outputs(self, values):
+        self._reals.update(zip(self._out_vrs, values))
 
     # ------------------------------------------------------------------ helpers
-    def _set_heading_input(self, value):
-        self.heading = value
-        self._heading_set = True
-
     def _refuse(self, msg: str) -> bool:
         self.log(f"{self.instance_name}: {msg}", status=Fmi2Status.error)
         return False
 
+    def _host_error(self, msg: str):
+        """A refused call that cannot return a status itself: logged now, the next fmi2DoStep is refused once."""
+        if self._call_error is None:
+            self._call_error = msg
+        self._refuse(msg)
+
     def _make_simulation(self):
         dt = _finite("dt", self.dt)
         heading0 = math.degrees(_finite("heading0", self.heading0))
+        if abs(self.heading0) > HEADING_LIMIT:
+            raise _Refused(f"heading0 = {self.heading0:g} rad is outside [{-HEADING_LIMIT:g}, {HEADING_LIMIT:g}] rad")
         for name in ("seed", "n_frequencies", "n_directions"):
             v = getattr(self, name)
             if isinstance(v, float) and not v.is_integer():
@@ -167,17 +310,15 @@ class ShipMotions(Fmi2Slave):
         if ramp < 0:
             raise _Refused(f"wave_ramp_time = {ramp} s must be >= 0")
         try:
-            self._sim = ShipSimulation(self._data.tables, self._data.memory, dt=dt, heading_deg=heading0,
-                                       north=_finite("north0", self.north0), east=_finite("east0", self.east0))
+            self._sim = _MODEL.ShipSimulation(self._data.tables, self._data.memory, dt=dt, heading_deg=heading0,
+                                              north=_finite("north0", self.north0),
+                                              east=_finite("east0", self.east0))
         except ValueError as exc:  # hydro.timedomain.InputError
             raise _Refused(str(exc)) from None
         self._applied = None
         self._applied_spec = None
-        self._update_outputs()
-
-    def _update_outputs(self, o=None):
-        o = self._sim.outputs() if o is None else o
-        self._out = {n: float(getattr(o, n)) for n in OUTPUTS}
+        self._dirty = True
+        self._set_outputs(_output_values(self._sim.outputs()))
 
     def _wave_spec(self, sim):
         mode = self.wave_mode
@@ -189,20 +330,30 @@ class ShipMotions(Fmi2Slave):
             return None
         direction = math.degrees(_finite("wave_direction", self.wave_direction))
         if mode == 1:
-            spec = RegularWaveSpec(amplitude=_finite("wave_amplitude", self.wave_amplitude),
-                                   period=_finite("wave_period", self.wave_period), direction_deg=direction)
+            spec = _MODEL.RegularWaveSpec(amplitude=_finite("wave_amplitude", self.wave_amplitude),
+                                          period=_finite("wave_period", self.wave_period), direction_deg=direction)
         else:
-            spec = IrregularSeaSpec(hs=_finite("wave_hs", self.wave_hs), tp=_finite("wave_tp", self.wave_tp),
-                                    direction_deg=direction, spectrum="jonswap" if mode == 2 else "pm",
-                                    gamma=_finite("wave_gamma", self.wave_gamma),
-                                    spreading_s=_finite("wave_spreading", self.wave_spreading),
-                                    n_frequencies=int(self.n_frequencies), n_directions=int(self.n_directions),
-                                    seed=int(self.seed))
+            spec = _MODEL.IrregularSeaSpec(hs=_finite("wave_hs", self.wave_hs), tp=_finite("wave_tp", self.wave_tp),
+                                           direction_deg=direction, spectrum="jonswap" if mode == 2 else "pm",
+                                           gamma=_finite("wave_gamma", self.wave_gamma),
+                                           spreading_s=_finite("wave_spreading", self.wave_spreading),
+                                           n_frequencies=int(self.n_frequencies),
+                                           n_directions=int(self.n_directions), seed=int(self.seed))
         try:
             sim.check_waves(spec)
         except ValueError as exc:  # InputError: outside the table, too steep, bad spectrum parameters
             raise _Refused(f"wave inputs (mode {mode}, {WAVE_MODES[mode]}): {exc}") from None
         return spec
+
+    def _check_limits(self, names):
+        """The declared min/max of modelDescription.xml (the model's own checks come first, with their words)."""
+        for name in names:
+            lo, hi = self._limits[name]
+            v = getattr(self, name)
+            unit = INPUTS[name][1] or ""
+            if not (lo <= v <= hi) or (name in EXCLUSIVE_MIN and v <= lo):
+                raise _Refused(f"{name} = {v!r} {unit} is outside its range [{lo!r}, {hi!r}] {unit} "
+                               f"(modelDescription.xml min/max{'; min exclusive' if name in EXCLUSIVE_MIN else ''})")
 
     def _apply_inputs(self):
         """Check all inputs, then apply the changed ones (nothing is applied if any is refused)."""
@@ -219,6 +370,9 @@ class ShipMotions(Fmi2Slave):
         prev = self._applied
         wave_changed = prev is None or waves != prev[2]
         spec = self._wave_spec(sim) if wave_changed else self._applied_spec
+        for name in WAVE_INPUTS:
+            _finite(name, getattr(self, name))
+        self._check_limits(INPUTS)
         if prev is None or heading_deg != prev[1]:
             sim.set_heading(heading_deg)
         if prev is None or abs(drift_deg - prev[0]) > DRIFT_DEADBAND_DEG:
@@ -230,95 +384,124 @@ class ShipMotions(Fmi2Slave):
         self._applied = (drift_deg, heading_deg, waves)
         self._applied_spec = spec
 
-    # ------------------------------------------------------------------ FMI
+    # ------------------------------------------------------------------ FMI: get/set
     # pythonfmu raises for a value reference of another type or an unknown one (-> fmi2Fatal, the slave's Python
-    # object dropped); here such a host error is logged and the next fmi2DoStep is refused once instead.
-    def _host_error(self, call, exc):
-        self._call_error = f"{call}: {type(exc).__name__}: {exc}"
-        self.log(f"{self.instance_name}: {self._call_error}", status=Fmi2Status.error)
+    # object dropped); here such a host error, and a set that the FMI 2.0 state machine forbids, is logged and the
+    # next fmi2DoStep is refused once. Dispatch: one dict lookup per value reference.
+    def _set(self, call, variables, vrs, values):
+        state = self._state
+        for vr, value in zip(vrs, values):
+            entry = variables.get(vr)
+            if entry is None:
+                self._host_error(f"{call}: value reference {vr} is not a variable of this type; value ignored")
+                continue
+            name, causality = entry
+            if causality == Fmi2Causality.output:
+                self._host_error(f"{call}: '{name}' (value reference {vr}) is an output and cannot be set; "
+                                 f"value {value!r} ignored")
+            elif state == TERMINATED:
+                self._host_error(f"{call}: '{name}' set after fmi2Terminate (only fmi2Reset or fmi2FreeInstance "
+                                 f"may follow); value {value!r} ignored")
+            elif causality == Fmi2Causality.parameter and state == STEPPING:
+                self._host_error(f"{call}: '{name}' is a fixed parameter: it can be set only before "
+                                 f"fmi2ExitInitializationMode (fmi2Reset, set it, initialise again); value {value!r} "
+                                 f"ignored, {name} stays {getattr(self, name)!r}")
+            else:
+                if causality == Fmi2Causality.input:
+                    if name == "heading":
+                        self._heading_set = True
+                        self._dirty = True
+                    elif value != getattr(self, name):
+                        self._dirty = True
+                self._store(name, value)
+
+    def _get(self, call, values, vrs, bad):
+        try:
+            return [values[vr] for vr in vrs]
+        except (KeyError, TypeError):
+            unknown = [vr for vr in vrs if vr not in values]
+            self._host_error(f"{call}: value reference(s) {unknown} are not variables of this type; "
+                             f"{bad!r} returned for them")
+            return [values.get(vr, bad) for vr in vrs]
 
     def set_real(self, vrs, values):
-        try:
-            super().set_real(vrs, values)
-        except Exception as exc:
-            self._host_error("fmi2SetReal", exc)
+        self._set("fmi2SetReal", self._real_vars, vrs, values)
 
     def set_integer(self, vrs, values):
-        try:
-            super().set_integer(vrs, values)
-        except Exception as exc:
-            self._host_error("fmi2SetInteger", exc)
+        self._set("fmi2SetInteger", self._int_vars, vrs, values)
 
     def set_boolean(self, vrs, values):
-        try:
-            super().set_boolean(vrs, values)
-        except Exception as exc:
-            self._host_error("fmi2SetBoolean", exc)
+        self._set("fmi2SetBoolean", {}, vrs, values)
 
     def set_string(self, vrs, values):
-        try:
-            super().set_string(vrs, values)
-        except Exception as exc:
-            self._host_error("fmi2SetString", exc)
+        self._set("fmi2SetString", {}, vrs, values)
 
     def get_real(self, vrs):
-        try:
-            return super().get_real(vrs)
-        except Exception as exc:
-            self._host_error("fmi2GetReal", exc)
-            return [math.nan] * len(vrs)
+        return self._get("fmi2GetReal", self._reals, vrs, math.nan)
 
     def get_integer(self, vrs):
-        try:
-            return super().get_integer(vrs)
-        except Exception as exc:
-            self._host_error("fmi2GetInteger", exc)
-            return [0] * len(vrs)
+        return self._get("fmi2GetInteger", self._ints, vrs, 0)
 
     def get_boolean(self, vrs):
-        try:
-            return super().get_boolean(vrs)
-        except Exception as exc:
-            self._host_error("fmi2GetBoolean", exc)
-            return [False] * len(vrs)
+        return self._get("fmi2GetBoolean", {}, vrs, False)
 
     def get_string(self, vrs):
-        try:
-            return super().get_string(vrs)
-        except Exception as exc:
-            self._host_error("fmi2GetString", exc)
-            return [""] * len(vrs)
+        return self._get("fmi2GetString", {}, vrs, "")
+
+    # ------------------------------------------------------------------ FMI: state machine
+    def _sequence_error(self, call, allowed):
+        self._host_error(f"{call} called in the state '{self._state}' (allowed only {allowed}); call ignored")
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        if self._state != INSTANTIATED:
+            return self._sequence_error("fmi2SetupExperiment", "after fmi2Instantiate or fmi2Reset")
         try:
             self._t_start = float(start_time)
         except Exception:  # never raise into pythonfmu (fmi2Fatal)
             self._t_start = 0.0
 
+    def enter_initialization_mode(self):
+        if self._state != INSTANTIATED:
+            return self._sequence_error("fmi2EnterInitializationMode", "after fmi2Instantiate or fmi2Reset")
+        self._state = INITIALISATION
+
     def exit_initialization_mode(self):
         """Build the model with the parameters, then apply the inputs at t = 0 (a refused input is logged here
         and refused again by the first fmi2DoStep)."""
+        if self._state != INITIALISATION:
+            return self._sequence_error("fmi2ExitInitializationMode", "once, after fmi2EnterInitializationMode")
+        self._state = STEPPING
+        if self._error is not None and IMPORT_ERROR is not None:
+            return self._refuse(self._error)
         try:
             self._error = None
             self._make_simulation()
         except _Refused as exc:
             self._error = f"parameters: {exc}"
-            self._refuse(self._error)
-            return
+            return self._refuse(self._error)
         except Exception as exc:  # pragma: no cover - an internal error must not kill the host
             self._error = f"initialisation failed: {type(exc).__name__}: {exc}"
-            self._refuse(self._error)
-            return
+            return self._refuse(self._error)
         try:
             self._apply_inputs()
-            self._update_outputs()
+            self._dirty = False
+            self._set_outputs(_output_values(self._sim.outputs()))
         except _Refused as exc:
             self._refuse(f"input refused at initialisation: {exc}")
         except Exception as exc:  # pragma: no cover
             self._refuse(f"input refused at initialisation: {type(exc).__name__}: {exc}")
 
+    def terminate(self):
+        if self._state != STEPPING:
+            return self._sequence_error("fmi2Terminate", "after fmi2ExitInitializationMode, once")
+        self._state = TERMINATED
+
     def do_step(self, current_time, step_size):
         try:
+            if self._state != STEPPING:
+                return self._refuse(f"fmi2DoStep(t = {current_time}, h = {step_size}) called in the state "
+                                    f"'{self._state}' (allowed only after fmi2ExitInitializationMode and before "
+                                    f"fmi2Terminate): refused, state unchanged")
             if self._error is not None:
                 return self._refuse(f"cannot step: {self._error}")
             if self._call_error is not None:
@@ -332,8 +515,17 @@ class ShipMotions(Fmi2Slave):
             if abs(t - sim.t) > 1e-9 * max(1.0, abs(t)):
                 return self._refuse(f"communication point t = {current_time} does not match the model time "
                                     f"{sim.t + self._t_start} (no rollback: canGetAndSetFMUstate is false)")
-            self._apply_inputs()
-            self._update_outputs(sim.advance_to(t + h) if h > 0 else None)
+            n_steps = math.ceil(h / sim.dt - 1e-9)
+            if n_steps > MAX_INTERNAL_STEPS:
+                return self._refuse(f"fmi2DoStep(t = {current_time}, h = {h:g} s) refused, state unchanged: it needs "
+                                    f"{n_steps} internal steps of dt = {sim.dt:g} s, more than the "
+                                    f"{MAX_INTERNAL_STEPS} one fmi2DoStep may take (split it into communication "
+                                    f"steps of at most {MAX_INTERNAL_STEPS * sim.dt:g} s)")
+            if self._dirty:
+                self._apply_inputs()
+                self._dirty = False
+            if h > 0:
+                self._set_outputs(_output_values(sim.advance_to(t + h)))
             return True
         except _Refused as exc:
             return self._refuse(f"step at t = {current_time} refused, state unchanged: {exc}")
