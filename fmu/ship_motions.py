@@ -64,6 +64,7 @@ PARAMETER_LIMITS = {
     "wave_ramp_time": (0.0, None),
 }
 EXCLUSIVE_MIN = {"dt", "wave_hs"}     # declared min 0, but 0 itself is refused
+TABLE_LIMITED = {"drift_angle", "wave_amplitude", "wave_period", "wave_hs", "wave_tp"}  # limits from the table
 
 # name -> (type, unit, default, description); the order is the value-reference order.
 # unit None: dimensionless. Units and min/max are added to modelDescription.xml by fmu/build.py (pythonfmu 0.7
@@ -172,18 +173,19 @@ def input_limits(sim) -> dict:
     """name -> (min, max) of every input for a ShipSimulation: the table's drift range and periods, the steepness
     limit at the longest period (the largest amplitude / Hs any period admits), and FIXED_INPUT_LIMITS. The table
     bounds are moved inward by 1e-12 (relative) so that the declared values themselves are accepted."""
-    tlo, thi = sim.period_range
-    g = float(sim.tables.metadata["ship"]["g"])
-    lam_max = g * thi**2 / TWO_PI
-    steep = _MODEL.MAX_STEEPNESS
     shrink = 1.0 - 1e-12
+    tlo, thi = sim.period_range
+    tlo, thi = tlo / shrink, thi * shrink
+    g = float(sim.tables.metadata["ship"]["g"])
+    lam_max = g * thi**2 / TWO_PI                                  # the longest wave of the declared periods
+    steep = _MODEL.MAX_STEEPNESS
     drift = math.radians(sim.max_drift_deg)
     limits = {
         "drift_angle": (-drift, drift),
         "wave_amplitude": (0.0, steep * lam_max / 2.0 * shrink),   # H/lambda <= 1/7 at the longest period
-        "wave_period": (tlo / shrink, thi * shrink),
+        "wave_period": (tlo, thi),
         "wave_hs": (0.0, steep * lam_max / 4.0 * shrink),          # 4 Hs / lambda_p <= 1/7 at the longest Tp
-        "wave_tp": (tlo / shrink, thi * shrink),
+        "wave_tp": (tlo, thi),
     }
     limits.update(FIXED_INPUT_LIMITS)
     return {k: limits[k] for k in INPUTS}
@@ -345,15 +347,18 @@ class ShipMotions(Fmi2Slave):
             raise _Refused(f"wave inputs (mode {mode}, {WAVE_MODES[mode]}): {exc}") from None
         return spec
 
-    def _check_limits(self, names):
-        """The declared min/max of modelDescription.xml (the model's own checks come first, with their words)."""
-        for name in names:
+    def _check_limits(self):
+        """The declared min/max of modelDescription.xml (wave_mode: the model's own check, which lists the modes)."""
+        for name in INPUTS:
+            if name == "wave_mode":
+                continue
             lo, hi = self._limits[name]
             v = getattr(self, name)
-            unit = INPUTS[name][1] or ""
             if not (lo <= v <= hi) or (name in EXCLUSIVE_MIN and v <= lo):
-                raise _Refused(f"{name} = {v!r} {unit} is outside its range [{lo!r}, {hi!r}] {unit} "
-                               f"(modelDescription.xml min/max{'; min exclusive' if name in EXCLUSIVE_MIN else ''})")
+                unit = INPUTS[name][1] or ""
+                where = "the table's range" if name in TABLE_LIMITED else "its range"
+                raise _Refused(f"{name} = {v!r} {unit} is outside {where} [{lo!r}, {hi!r}] {unit} (modelDescription.xml "
+                               f"min/max{'; min exclusive' if name in EXCLUSIVE_MIN else ''})")
 
     def _apply_inputs(self):
         """Check all inputs, then apply the changed ones (nothing is applied if any is refused)."""
@@ -366,13 +371,13 @@ class ShipMotions(Fmi2Slave):
             raise _Refused(f"drift_angle = {self.drift_angle:g} rad ({drift_deg:g} deg) is outside the table's "
                            f"range of +-{lim:g} deg ({math.radians(lim):.6g} rad)")
         drift_deg = max(-lim, min(lim, drift_deg))
+        for name in WAVE_INPUTS:
+            _finite(name, getattr(self, name))
+        self._check_limits()
         waves = tuple(getattr(self, k) for k in WAVE_INPUTS)
         prev = self._applied
         wave_changed = prev is None or waves != prev[2]
         spec = self._wave_spec(sim) if wave_changed else self._applied_spec
-        for name in WAVE_INPUTS:
-            _finite(name, getattr(self, name))
-        self._check_limits(INPUTS)
         if prev is None or heading_deg != prev[1]:
             sim.set_heading(heading_deg)
         if prev is None or abs(drift_deg - prev[0]) > DRIFT_DEADBAND_DEG:

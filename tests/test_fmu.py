@@ -1,11 +1,17 @@
 """The ShipMotions FMU (fmu/): FMI validity, equality with the native ShipSimulation through fmpy, communication
-step sizes, independent instances, fmi2Reset, refused inputs, the builder and `hydro fmu build`.
+step sizes, independent instances, fmi2Reset, refused inputs, the FMI 2.0 calling sequence, the declared limits, the
+Open Simulation Platform (libcosim from a clean environment, OspModelDescription), the builder and `hydro fmu build`.
 
 The FMU is built once per session from a small S-175 table; all FMU instances of the session load it from one
 extracted folder and share one fluid-memory fit (fmu/ship_motions.py caches it per table content)."""
 
+import json
 import math
+import os
+import shutil
+import subprocess
 import zipfile
+from pathlib import Path
 from xml.etree import ElementTree as ET
 
 import numpy as np
@@ -320,8 +326,9 @@ def test_two_instances_are_independent_and_reset_restores_the_initial_state(tabl
     (dict(drift_angle=float("nan")), ["drift_angle", "finite"]),
     (dict(drift_angle=D(25)), ["drift_angle", "outside the table's range"]),
     (dict(heading=float("inf")), ["heading", "finite"]),
-    (dict(wave_mode=1, wave_period=30.0), ["wave period", "outside the table's range"]),
-    (dict(wave_tp=2.0), ["peak period", "outside the table's range"]),
+    (dict(wave_mode=1, wave_period=30.0), ["wave_period", "outside the table's range"]),
+    (dict(wave_tp=2.0), ["wave_tp", "outside the table's range"]),
+    (dict(wave_spreading=-1.0), ["wave_spreading", "outside its range"]),
     (dict(wave_hs=float("nan")), ["wave_hs", "finite"]),
     (dict(wave_mode=7), ["wave_mode", "must be one of"]),
     (dict(wave_gamma=0.5), ["gamma"]),
@@ -343,7 +350,7 @@ def test_bad_inputs_are_refused_with_a_logged_error_and_the_state_is_kept(table_
         assert "state unchanged" in errors[-1]
         assert np.array_equal(h.outputs(), before)  # Host.step did not advance h.t: the step was refused
         # the host survives and the instance goes on from the last good state once the input is corrected
-        restore = dict(good, wave_period=10.0, wave_gamma=3.3)
+        restore = dict(good, wave_period=10.0, wave_gamma=3.3, wave_spreading=0.0)
         h.set(**{k: restore[k] for k in bad})
         for _ in range(20):
             h.step(0.05)
@@ -470,3 +477,348 @@ def test_run_demo_writes_csv_and_plot_and_matches_the_native_model(table_path, t
     header = (tmp_path / "s175_fmu_simulation.csv").read_text().splitlines()[0]
     assert header == ",".join(["time"] + OUTPUTS)
     assert not [p for p in tmp_path.iterdir() if ".tmp" in p.name or p.name.startswith(".ShipMotions")]
+
+
+# ------------------------------------------------------------------------------------------ FMI calling sequence
+def _errors(h):
+    return [m for s, c, m in h.messages if s == fmi2Error]
+
+
+def _good_step_after(h, n=2):
+    """The instance survived: n more steps are accepted (fmpy raises FMICallException otherwise)."""
+    for _ in range(n):
+        h.step(0.05)
+
+
+@pytest.mark.parametrize("case", ["step_in_init_mode", "step_before_init", "second_exit", "fixed_parameter",
+                                  "set_output", "step_after_terminate"])
+def test_calls_out_of_the_fmi_sequence_are_refused_logged_and_survived(md, fmu_dir, case):
+    """Each call the FMI 2.0 co-simulation state machine forbids is logged with fmi2Error naming the call; fmi2DoStep
+    returns fmi2Discard (directly, or - after a call that cannot return a status in pythonfmu 0.7 - once at the next
+    step); the instance then goes on (state unchanged)."""
+    h = Host(md, fmu_dir, case)
+    try:
+        if case in ("step_in_init_mode", "step_before_init"):
+            h.fmu.setupExperiment(startTime=0.0)
+            if case == "step_in_init_mode":
+                h.fmu.enterInitializationMode()
+            with pytest.raises(FMICallException) as exc:
+                h.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.05)
+            assert exc.value.status == fmi2Discard
+            assert "fmi2DoStep" in _errors(h)[-1] and "state" in _errors(h)[-1]
+            if case == "step_before_init":
+                h.fmu.enterInitializationMode()
+            h.fmu.exitInitializationMode()
+            _good_step_after(h)
+            return
+        h.init(dict(heading0=D(10)), dict(drift_angle=D(-3)))
+        h.step(0.05)
+        before = h.outputs()
+        if case == "second_exit":
+            h.fmu.exitInitializationMode()   # pythonfmu: fmi2OK, the call is ignored (the model is not rebuilt)
+            assert "fmi2ExitInitializationMode" in _errors(h)[-1]
+        elif case == "fixed_parameter":
+            h.set(heading0=D(50))
+            assert "'heading0' is a fixed parameter" in _errors(h)[-1]
+        elif case == "set_output":
+            h.fmu.setReal([h.vr["north"]], [123.0])
+            assert "'north'" in _errors(h)[-1] and "is an output" in _errors(h)[-1]
+        elif case == "step_after_terminate":
+            h.fmu.terminate()
+            with pytest.raises(FMICallException) as exc:
+                h.fmu.doStep(currentCommunicationPoint=h.t, communicationStepSize=0.05)
+            assert exc.value.status == fmi2Discard and "terminated" in _errors(h)[-1]
+            h.set(drift_angle=0.0)
+            assert "after fmi2Terminate" in _errors(h)[-1]
+            h.fmu.terminate()
+            assert "fmi2Terminate" in _errors(h)[-1]
+            assert np.array_equal(h.outputs(), before)   # getters still answer after terminate
+            h.fmu.reset()                                 # and the instance can be used again
+            h.init()
+            _good_step_after(h)
+            return
+        # the refused call did not change anything, the next step reports it once, then stepping goes on
+        assert np.array_equal(h.outputs(), before)
+        with pytest.raises(FMICallException) as exc:
+            h.step(0.05)
+        assert exc.value.status == fmi2Discard and "refused after a failed call" in _errors(h)[-1]
+        _good_step_after(h, 1)
+        o = h.outputs()
+        assert o[OUTPUTS.index("yaw")] == pytest.approx(D(10), abs=D(1))   # heading0 was not changed to 50 deg
+        assert abs(o[0]) < 10.0                                            # north is the model's, not 123
+    finally:
+        h.close() if case != "step_after_terminate" else h.fmu.freeInstance()
+
+
+def test_set_debug_logging_with_an_unknown_category_is_fmi2ok_and_silences_the_instance(md, fmu_dir):
+    """fmi2SetDebugLogging is answered by pythonfmu 0.7's C layer alone (fmi2OK, the slave's Python code never
+    sees it): an unknown category is not an error there, it filters every message out. What the host sees is pinned
+    here (fmu/README.md documents it): a known category (logStatusError) keeps the error messages."""
+    h = Host(md, fmu_dir, "logging")
+    try:
+        h.init()
+        h.fmu.setDebugLogging(True, ["logStatusError"])
+        h.fmu.setReal([h.vr["north"]], [1.0])
+        assert "is an output" in _errors(h)[-1]
+        n = len(h.messages)
+        h.fmu.setDebugLogging(True, ["noSuchCategory"])    # fmpy raises on a non-OK status: it is fmi2OK
+        h.fmu.setReal([h.vr["east"]], [1.0])
+        assert len(h.messages) == n                         # filtered out by the C layer
+        with pytest.raises(FMICallException):               # the refusal still reaches the host as a status
+            h.step(0.05)
+        h.fmu.setDebugLogging(True, [])
+        _good_step_after(h, 1)
+    finally:
+        h.close()
+
+
+@pytest.mark.parametrize("dt,h_comm,steps", [(0.05, 1e7, 200_000_000), (1e-6, 1.0, 1_000_000)])
+def test_a_step_beyond_the_internal_step_bound_is_discarded_at_once(md, fmu_dir, dt, h_comm, steps):
+    from fmu.ship_motions import MAX_INTERNAL_STEPS
+
+    h = Host(md, fmu_dir, "bound")
+    try:
+        h.init(dict(dt=dt))
+        with pytest.raises(FMICallException) as exc:
+            h.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=h_comm)
+        assert exc.value.status == fmi2Discard
+        msg = _errors(h)[-1]
+        assert f"{steps} internal steps" in msg and str(MAX_INTERNAL_STEPS) in msg, msg
+        # the bound itself is accepted (at dt = 0.05 s: 100000 steps would take seconds; a short step shows the
+        # instance lives on)
+        h.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=min(0.05, 100 * dt))
+    finally:
+        h.close()
+
+
+# ------------------------------------------------------------------------------------------ declared limits
+def test_every_input_declares_min_and_max_and_the_bounds_are_exactly_what_the_slave_accepts(md, fmu_dir):
+    """min/max on every input (from the table: drift range, periods, steepness at the longest period; fixed: modes,
+    gamma, spreading, angles). Each declared bound value itself is accepted by fmi2DoStep; a value just beyond it
+    (relative 1e-6) is refused with fmi2Discard and a message naming the variable."""
+    from fmu.ship_motions import EXCLUSIVE_MIN, INPUTS
+
+    var = {v.name: v for v in md.modelVariables}
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    assert inputs == list(INPUTS)
+    for name in inputs:
+        assert var[name].min is not None and var[name].max is not None, name
+    assert float(var["drift_angle"].max) == pytest.approx(D(10), rel=1e-12)          # the S-175 table: +-10 deg
+    assert float(var["wave_period"].min) == pytest.approx(6.6958, rel=1e-4)          # lambda/L = 0.4 of 175 m
+    # H/lambda = 1/7 at the longest wave of the table (conftest: lambda/L = 3.0 of the 175 m ship): a = 525 / 14 m,
+    # and 4 Hs / lambda_p = 1/7 there: Hs = 525 / 28 m
+    assert float(var["wave_amplitude"].max) == pytest.approx(3.0 * 175.0 / 14.0, rel=1e-9)
+    assert float(var["wave_hs"].max) == pytest.approx(3.0 * 175.0 / 28.0, rel=1e-9)
+    for name in ("dt", "n_frequencies", "n_directions", "seed", "heading0"):
+        assert var[name].min is not None
+
+    base = dict(drift_angle=0.0, heading=0.0, wave_mode=2, wave_hs=2.0, wave_tp=10.0, wave_direction=0.0)
+
+    def probe(name, value):
+        p = dict(base)
+        if name in ("wave_amplitude", "wave_period"):   # a regular wave: its inputs are the ones in use
+            p.update(wave_mode=1, wave_amplitude=0.1, wave_period=float(var["wave_period"].max))
+        if name == "wave_hs":                            # the largest Hs is admitted at the longest Tp
+            p["wave_tp"] = float(var["wave_tp"].max)
+        p[name] = value
+        return p
+
+    h = Host(md, fmu_dir, "limits")
+    try:
+        h.init({}, base)
+        h.step(0.05)
+        for name in inputs:
+            for end in ("min", "max"):
+                bound = float(getattr(var[name], end))
+                if not (end == "min" and name in EXCLUSIVE_MIN):
+                    h.set(**probe(name, bound))
+                    h.step(0.05)                         # the declared bound itself is accepted
+                step = 1 if var[name].type == "Integer" else max(abs(bound) * 1e-6, 1e-9)
+                h.set(**probe(name, bound - step if end == "min" else bound + step))
+                with pytest.raises(FMICallException) as exc:
+                    h.step(0.05)
+                assert exc.value.status == fmi2Discard and f"{name} = " in _errors(h)[-1], (name, end, h.messages[-1])
+                h.set(**probe(name, float(var[name].start)))
+                h.step(0.05)
+    finally:
+        h.close()
+
+
+# ------------------------------------------------------------------------------------------ Open Simulation Platform
+ROOT = Path(__file__).resolve().parents[1]
+OSP_HOST = Path(__file__).resolve().parent / "hosts" / "osp_host.py"
+OSP_PYTHON = Path(os.environ.get("HYDRO_OSP_PYTHON", ROOT / ".venv-osp" / "bin" / "python"))
+
+
+@pytest.fixture(scope="session")
+def osp_python():
+    """The clean environment of scripts/setup.sh: libcosimpy only. Missing: skipped locally, a failure under CI."""
+    if not OSP_PYTHON.is_file():
+        msg = f"no clean libcosimpy environment at {OSP_PYTHON} (scripts/setup.sh creates .venv-osp)"
+        if os.environ.get("CI"):
+            pytest.fail(msg)
+        pytest.skip(msg)
+    return str(OSP_PYTHON)
+
+
+def _clean_env():
+    return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+
+
+def run_osp_host(osp_python, cfg, tmp_path):
+    cfg_path = tmp_path / f"host_{len(list(tmp_path.glob('host_*')))}.json"
+    cfg_path.write_text(json.dumps(cfg))
+    proc = subprocess.run([osp_python, str(OSP_HOST), str(cfg_path)], capture_output=True, text=True,
+                          env=_clean_env(), cwd=str(tmp_path), timeout=600)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr[-3000:])   # -11: a segmentation fault
+    return json.loads(proc.stdout.strip().splitlines()[-1]), proc.stderr
+
+
+def test_the_osp_environment_is_clean(osp_python):
+    """The premise of the libcosim tests: that Python has libcosimpy and neither numpy nor the project."""
+    code = "import importlib.util as u; print([m for m in ('numpy', 'scipy', 'hydro', 'fmu') if u.find_spec(m)])"
+    out = subprocess.run([osp_python, "-c", code], capture_output=True, text=True, env=_clean_env(), cwd="/")
+    assert out.returncode == 0 and out.stdout.strip() == "[]", out
+    assert subprocess.run([osp_python, "-c", "import libcosimpy"], env=_clean_env(), cwd="/").returncode == 0
+
+
+def test_libcosim_from_a_clean_environment_equals_fmpy(md, fmu_path, fmu_dir, osp_python, tmp_path):
+    """A libcosim co-simulation (libcosimpy in .venv-osp) of an irregular beam sea with drift, 20 s at 0.05 s, against
+    fmpy's run of the same FMU with the same start values: the same numbers (<= 1e-9 of each output's largest value)."""
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    reals = dict(drift_angle=D(-5), wave_hs=3.0, wave_tp=10.0, wave_direction=D(270), wave_ramp_time=5.0)
+    ints = dict(wave_mode=2, n_frequencies=60)
+    n = 400
+    res, _ = run_osp_host(osp_python, dict(mode="slave", fmu=fmu_path, step=0.05, steps=n,
+                                           reals={vr[k]: v for k, v in reals.items()},
+                                           integers={vr[k]: v for k, v in ints.items()},
+                                           outputs=[vr[k] for k in OUTPUTS]), tmp_path)
+    assert res["instantiated"] and all(res["ok"]) and len(res["rows"]) == n, res.get("error")
+    assert res["time_ns"] == n * 50_000_000
+    osp = np.array(res["rows"])
+    ref = simulate_fmu(fmu_dir, stop_time=n * 0.05, output_interval=0.05, start_values=dict(reals, **ints),
+                       output=OUTPUTS)
+    fm = result_matrix(ref)[1:]
+    assert fm.shape == osp.shape
+    per, worst = rel_diff(osp, fm)
+    print(f"libcosim vs fmpy, 400 steps: largest difference {worst:.1e} of each output's largest value")
+    assert worst <= 1e-9, dict(zip(OUTPUTS, per))
+    assert osp[:, OUTPUTS.index("wave_elevation")].std() > 0.3          # the sea reached the model
+    assert osp[:, OUTPUTS.index("v")].mean() == pytest.approx(osp[0, OUTPUTS.index("u")] * D(5), rel=0.1)
+
+
+def _fmu_with_build_record(fmu_path, dest, **changes):
+    with zipfile.ZipFile(fmu_path) as src, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "resources/build_environment.json":
+                rec = json.loads(data)
+                rec.update(changes)
+                data = json.dumps(rec).encode()
+            dst.writestr(item, data)
+    return str(dest)
+
+
+@pytest.mark.parametrize("changes,words", [
+    (dict(site_packages=["/nonexistent/site-packages"]), ["do not exist on this machine", "/nonexistent"]),
+    (dict(platform_tag="cpython-39 linux x86_64", python_version="3.9.0"), ["built with cpython-39", "3.9.0"]),
+])
+def test_a_host_that_cannot_import_the_model_gets_a_logged_error_and_refused_steps(fmu_path, osp_python, tmp_path,
+                                                                                   changes, words):
+    """The FMU in a host whose Python has no numpy, with a build record that does not fit: fmi2Instantiate succeeds
+    (libcosimpy would dereference a NULL instance: segmentation fault), the reason is logged with fmi2Error, and
+    fmi2DoStep returns fmi2Discard, which libcosim reports as a failed step; the host process ends normally."""
+    broken = _fmu_with_build_record(fmu_path, tmp_path / "ShipMotions.fmu", **changes)
+    res, err = run_osp_host(osp_python, dict(mode="slave", fmu=broken, step=0.05, steps=3, outputs=[18]), tmp_path)
+    assert res["instantiated"] and res["ok"] == [False], res
+    lines = [ln for ln in err.splitlines() if "status=error" in ln and "not available in this host" in ln]
+    assert lines and all(w in lines[0] for w in words), err[-2000:]
+
+
+def test_osp_system_structure_with_the_osp_model_description(fmu_path, osp_python, tmp_path):
+    """Two ships from an OspSystemStructure.xml (the follower's heading input connected to the leader's yaw), with
+    ShipMotions_OspModelDescription.xml next to the FMU where libcosim reads it. A VariableGroupConnection of
+    position_6dof with position_3dof is refused by libcosim with the sizes of our nested groups: it did read them."""
+    from fmu.build import MODEL_NAME, OSP_FILE_SUFFIX
+
+    shutil.copy2(fmu_path, tmp_path / "ShipMotions.fmu")
+    side = Path(fmu_path).with_name(MODEL_NAME + OSP_FILE_SUFFIX)
+    assert side.is_file()
+    shutil.copy2(side, tmp_path / side.name)
+    (tmp_path / "OspSystemStructure.xml").write_text(f"""<?xml version="1.0" encoding="utf-8"?>
+<OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
+  <BaseStepSize>0.05</BaseStepSize>
+  <Algorithm>fixedStep</Algorithm>
+  <Simulators>
+    <Simulator name="leader" source="ShipMotions.fmu">
+      <InitialValues>
+        <InitialValue variable="heading0"><Real value="{D(30)!r}"/></InitialValue>
+      </InitialValues>
+    </Simulator>
+    <Simulator name="follower" source="ShipMotions.fmu"/>
+  </Simulators>
+  <Connections>
+    <VariableConnection>
+      <Variable simulator="leader" name="yaw"/>
+      <Variable simulator="follower" name="heading"/>
+    </VariableConnection>
+  </Connections>
+</OspSystemStructure>
+""")
+    yaw = [OUTPUTS.index("yaw") + 18]
+    cfg = dict(mode="osp", config=str(tmp_path / "OspSystemStructure.xml"), steps=40,
+               outputs=dict(leader=yaw, follower=yaw))
+    res, err = run_osp_host(osp_python, cfg, tmp_path)
+    assert res["created"] and res["ok"], (res, err[-2000:])
+    assert res["outputs"]["leader"][0] == pytest.approx(D(30), abs=1e-9)      # calm water: yaw = heading
+    assert res["outputs"]["follower"][0] == pytest.approx(D(30), abs=1e-9)    # it took the leader's heading
+    structure = (tmp_path / "OspSystemStructure.xml").read_text()
+    group_link = """    <VariableGroupConnection>
+      <VariableGroup simulator="leader" name="position_6dof"/>
+      <VariableGroup simulator="follower" name="position_3dof"/>
+    </VariableGroupConnection>
+  </Connections>"""
+    (tmp_path / "OspSystemStructure.xml").write_text(structure.replace("  </Connections>", group_link))
+    res, err = run_osp_host(osp_python, cfg, tmp_path)
+    assert not res["created"], res
+    assert "linear_position" in res["error"] and "[3]" in res["error"] and "[2]" in res["error"], res["error"]
+
+
+def test_osp_model_description_lists_present_variables_in_schema_order(fmu_path, md):
+    """The OSP-IS groups: every Variable names a variable of modelDescription.xml with its unit, the typed groups
+    (LinearDisplacement, AngularVelocity, ...) hold 1-3 variables of one causality, and the elements follow the
+    order of the OSP-IS 1.0.1 schema's sequences (fmu.build.OSP_ELEMENT_ORDER)."""
+    from fmu.build import OSP_ELEMENT_ORDER, OSP_NAMESPACE
+
+    var = {v.name: v for v in md.modelVariables}
+    inside = ET.fromstring(zipfile.ZipFile(fmu_path).read("resources/OspModelDescription.xml"))
+    side = ET.parse(Path(fmu_path).with_name("ShipMotions_OspModelDescription.xml")).getroot()
+    assert ET.tostring(inside) == ET.tostring(side)
+    ns = "{" + OSP_NAMESPACE + "}"
+    assert side.tag == ns + "OspModelDescription" and side.get("version") == "1.0"
+    groups = side.find(ns + "VariableGroups")
+    names = {g.get("name") for g in groups}
+    assert {"position_6dof", "position_3dof", "velocity_6dof", "velocity_3dof"} <= names
+    seen = set()
+
+    def check(el):
+        kids = list(el)
+        order = [OSP_ELEMENT_ORDER.index(k.tag[len(ns):]) for k in kids]
+        assert order == sorted(order), el.get("name")
+        refs = [k for k in kids if k.tag == ns + "Variable"]
+        for r in refs:
+            v = var[r.get("ref")]
+            assert r.get("unit") == v.unit
+            seen.add(v.name)
+        if el.tag not in (ns + "Generic", ns + "VariableGroups"):
+            assert 1 <= len(refs) <= 3 and len({var[r.get("ref")].causality for r in refs}) == 1
+        for k in kids:
+            if k.tag != ns + "Variable":
+                check(k)
+
+    check(groups)
+    lin = groups.find(f"{ns}Generic[@name='position_6dof']/{ns}LinearDisplacement")
+    assert [r.get("ref") for r in lin] == ["north", "east", "down"]
+    ang = groups.find(f"{ns}Generic[@name='velocity_6dof']/{ns}AngularVelocity")
+    assert [r.get("ref") for r in ang] == ["p", "q", "r"]
+    assert seen == {v.name for v in md.modelVariables if v.causality in ("input", "output")}
