@@ -18,7 +18,18 @@ fi
 if ! .venv/bin/python -c "import lark, sys; sys.exit(0 if int(lark.__version__.split('.')[0]) >= 1 else 1)"; then
     .venv/bin/python -m pip install --quiet --force-reinstall --no-deps 'lark>=1'
 fi
+# 4. A clean environment with only the Open Simulation Platform's libcosimpy (no numpy, no project): the FMU tests run
+#    libcosim co-simulations there, as an OSP user's host would (the FMU then imports numpy/scipy from .venv, whose
+#    site-packages its build records). Same interpreter as .venv: the FMU needs the same Python minor version.
+BASE_PY=$(.venv/bin/python -c 'import sys; print(sys._base_executable)')
+if [ ! -x .venv-osp/bin/python ]; then
+    "$BASE_PY" -m venv .venv-osp
+fi
+if ! .venv-osp/bin/python -c "import libcosimpy" 2>/dev/null; then
+    .venv-osp/bin/python -m pip install --quiet 'libcosimpy>=0.0.6'
+fi
 .venv/bin/python -c "
 import numpy, scipy, matplotlib, hydro, lark, fmpy, pythonfmu, mcap, mcap_ros2, rclpy, nav_msgs.msg, geometry_msgs.msg
 from fmpy.validation import validate_fmu
 print('setup ok: numpy', numpy.__version__, 'scipy', scipy.__version__, 'fmpy', fmpy.__version__, 'lark', lark.__version__, 'rclpy ok')"
+.venv-osp/bin/python -c "import libcosimpy.CosimExecution; print('setup ok: .venv-osp with libcosimpy')"
