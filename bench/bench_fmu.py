@@ -1,14 +1,17 @@
-"""Real-time factor of the ShipMotions FMU through fmpy (issue 7 goal: >= 500x at a 0.05 s communication step),
-next to the native model, and where the time goes.
+"""Real-time factor of the ShipMotions FMU through fmpy (goal: >= 500x real time at a 0.05 s communication step in
+an irregular sea), next to the native model, and where the time goes per step: the model, our slave code, pythonfmu's
+C layer, fmpy's host loop.
 
 Irregular long-crested beam sea (JONSWAP Hs 3 m, Tp 10 s from port, 200 components), drift -5 deg, 600 s, 0.05 s.
 Rows:
   fmpy.simulate_fmu  - the host loop of fmpy (input, doStep, recorder of the 13 outputs), irregular sea and calm;
-  FMU2Slave loop     - doStep + one getReal of the 13 outputs per step from Python (no fmpy recorder);
+  FMU2Slave loop     - doStep + one getReal of the 13 outputs per step from Python through the FMU's binary;
+  slave in-process   - the same calls made on the Python slave object (fmu.ship_motions.ShipMotions) directly;
   native advance_to  - ShipSimulation.advance_to every 0.05 s, which returns the outputs (what do_step calls);
   native model.run   - the block run (inputs constant, vectorised).
-The FMU's own overhead per step = FMU2Slave loop - native advance_to (same sea); fmpy's = simulate_fmu - FMU2Slave.
-The calm rows show the part that does not depend on the wave excitation.
+Per step: our slave code = slave in-process - native advance_to; pythonfmu's C layer = FMU2Slave loop - slave
+in-process; fmpy's host loop = simulate_fmu - FMU2Slave loop. The calm rows show the part that does not depend on
+the wave excitation.
 Run: .venv/bin/python bench/bench_fmu.py [--tables out/s175_fn015.npz] [--duration 600] [--repeat 3]
 """
 
@@ -101,6 +104,27 @@ def main():
     for label, inputs in (("irregular", sea), ("calm", calm)):
         report(f"FMU2Slave loop, {label}", min(slave_loop(inputs) for _ in range(args.repeat)))
 
+    from fmu.ship_motions import ShipMotions
+
+    def in_process(inputs):
+        s = ShipMotions(instance_name="bench", resources=os.path.join(fmu_dir, "resources"))
+        s.setup_experiment(0.0)
+        s.set_integer([vr["n_frequencies"]], [args.components])
+        s.enter_initialization_mode()
+        s.set_integer([vr["wave_mode"]], [inputs["wave_mode"]])
+        reals = [k for k in inputs if k != "wave_mode"]
+        s.set_real([vr[k] for k in reals], [inputs[k] for k in reals])
+        s.exit_initialization_mode()
+        out_vr = [vr[k] for k in OUTPUTS]
+        t0 = time.perf_counter()
+        for k in range(n):
+            assert s.do_step(k * args.step, args.step)
+            s.get_real(out_vr)
+        return time.perf_counter() - t0
+
+    for label, inputs in (("irregular", sea), ("calm", calm)):
+        report(f"slave in-process, {label}", min(in_process(inputs) for _ in range(args.repeat)))
+
     def native(inputs, block=False):
         sim = ShipSimulation.from_file(args.tables, dt=args.step)
         sim.set_drift(-5.0)
@@ -121,15 +145,14 @@ def main():
 
     w = dict(rows)
     us = lambda a, b: 1e6 * (w[a] - w[b]) / n  # noqa: E731
-    fmu_irr = us("FMU2Slave loop, irregular", "native advance_to, irregular")
-    fmu_calm = us("FMU2Slave loop, calm", "native advance_to, calm")
-    host_irr = us("fmpy.simulate_fmu, irregular", "FMU2Slave loop, irregular")
-    host_calm = us("fmpy.simulate_fmu, calm", "FMU2Slave loop, calm")
-    waves = us("native advance_to, irregular", "native advance_to, calm")
-    print("per-step overhead (differences of best-of times; noisy on a shared machine):")
-    print(f"  FMU (pythonfmu do_step + getReal):  {fmu_irr:6.1f} us irregular, {fmu_calm:6.1f} us calm")
-    print(f"  fmpy host loop (input, recorder):   {host_irr:6.1f} us irregular, {host_calm:6.1f} us calm")
-    print(f"  wave excitation (native irregular - calm): {waves:6.1f} us")
+    model = {k: 1e6 * w[f"native advance_to, {k}"] / n for k in ("irregular", "calm")}
+    ours = {k: us(f"slave in-process, {k}", f"native advance_to, {k}") for k in ("irregular", "calm")}
+    c_layer = {k: us(f"FMU2Slave loop, {k}", f"slave in-process, {k}") for k in ("irregular", "calm")}
+    host = {k: us(f"fmpy.simulate_fmu, {k}", f"FMU2Slave loop, {k}") for k in ("irregular", "calm")}
+    print("per step (differences of best-of times; noisy on a shared machine):")
+    for name, part in (("the model (native advance_to)", model), ("our slave code (do_step + get_real)", ours),
+                       ("pythonfmu C layer (2 calls)", c_layer), ("fmpy host loop (recorder)", host)):
+        print(f"  {name:<38s} {part['irregular']:6.1f} us irregular, {part['calm']:6.1f} us calm")
     rtf = args.duration / w["fmpy.simulate_fmu, irregular"]
     print(f"fmpy real-time factor {rtf:.0f}x (goal >= 500x): {'met' if rtf >= 500 else 'NOT met'}")
 

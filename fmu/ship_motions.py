@@ -292,9 +292,9 @@ class ShipMotions(Fmi2Slave):
         return False
 
     def _host_error(self, msg: str):
-        """A refused call that cannot return a status itself: logged now, the next fmi2DoStep is refused once."""
-        if self._call_error is None:
-            self._call_error = msg
+        """A refused call that cannot return a status itself: logged now, the next fmi2DoStep is refused once (its
+        message repeats the last such call)."""
+        self._call_error = msg
         self._refuse(msg)
 
     def _make_simulation(self):

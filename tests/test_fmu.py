@@ -671,7 +671,8 @@ def run_osp_host(osp_python, cfg, tmp_path):
     proc = subprocess.run([osp_python, str(OSP_HOST), str(cfg_path)], capture_output=True, text=True,
                           env=_clean_env(), cwd=str(tmp_path), timeout=600)
     assert proc.returncode == 0, (proc.returncode, proc.stderr[-3000:])   # -11: a segmentation fault
-    return json.loads(proc.stdout.strip().splitlines()[-1]), proc.stderr
+    *log, result = proc.stdout.strip().splitlines()
+    return json.loads(result), "\n".join(log) + proc.stderr   # libcosim logs to stdout when it is not a terminal
 
 
 def test_the_osp_environment_is_clean(osp_python):
