@@ -12,7 +12,9 @@ Rows:
 Per step: our slave code = slave in-process - native advance_to; pythonfmu's C layer = FMU2Slave loop - slave
 in-process; fmpy's host loop = simulate_fmu - FMU2Slave loop. The calm rows show the part that does not depend on
 the wave excitation.
-Run: .venv/bin/python bench/bench_fmu.py [--tables out/s175_fn015.npz] [--duration 600] [--repeat 3]
+Run: .venv/bin/python bench/bench_fmu.py [--tables out/s175_fn015.npz] [--duration 600] [--repeat 3] [--clock cpu]
+--clock cpu times with the process's CPU time instead of the wall clock: on a loaded shared machine that is the
+figure of what the code costs (the wall-clock real-time factor then holds for an unloaded core).
 """
 
 import argparse
@@ -30,12 +32,15 @@ sys.path.insert(0, os.path.dirname(HERE))
 OUTPUTS = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r", "wave_elevation"]
 
 
+clock = time.perf_counter   # or time.process_time (--clock cpu)
+
+
 def best(f, repeat):
     walls = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         f()
-        walls.append(time.perf_counter() - t0)
+        walls.append(clock() - t0)
     return min(walls)
 
 
@@ -46,7 +51,10 @@ def main():
     ap.add_argument("--step", type=float, default=0.05)
     ap.add_argument("--components", type=int, default=200)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall")
     args = ap.parse_args()
+    global clock
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
 
     from fmpy import extract, read_model_description, simulate_fmu
     from fmpy.fmi2 import FMU2Slave
@@ -66,7 +74,7 @@ def main():
     sea = dict(wave_mode=2, wave_hs=3.0, wave_tp=10.0, wave_direction=D(270.0), drift_angle=D(-5.0), heading=0.0)
     calm = dict(sea, wave_mode=0)
     params = dict(n_frequencies=args.components)
-    print(f"{args.duration:g} s at {args.step:g} s ({n} steps), JONSWAP Hs 3 m Tp 10 s from 270 deg, "
+    print(f"clock: {args.clock}; {args.duration:g} s at {args.step:g} s ({n} steps), JONSWAP Hs 3 m Tp 10 s from 270 deg, "
           f"{args.components} components, drift -5 deg; best of {args.repeat}")
 
     rows = []
@@ -92,11 +100,11 @@ def main():
         s.setReal([vr[k] for k in reals], [inputs[k] for k in reals])
         s.exitInitializationMode()
         out_vr = [vr[k] for k in OUTPUTS]
-        t0 = time.perf_counter()
+        t0 = clock()
         for k in range(n):
             s.doStep(currentCommunicationPoint=k * args.step, communicationStepSize=args.step)
             s.getReal(out_vr)
-        wall = time.perf_counter() - t0
+        wall = clock() - t0
         s.terminate()
         s.freeInstance()
         return wall
@@ -116,11 +124,11 @@ def main():
         s.set_real([vr[k] for k in reals], [inputs[k] for k in reals])
         s.exit_initialization_mode()
         out_vr = [vr[k] for k in OUTPUTS]
-        t0 = time.perf_counter()
+        t0 = clock()
         for k in range(n):
             assert s.do_step(k * args.step, args.step)
             s.get_real(out_vr)
-        return time.perf_counter() - t0
+        return clock() - t0
 
     for label, inputs in (("irregular", sea), ("calm", calm)):
         report(f"slave in-process, {label}", min(in_process(inputs) for _ in range(args.repeat)))
@@ -131,13 +139,13 @@ def main():
         if inputs["wave_mode"]:
             sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=270.0, n_frequencies=args.components),
                           ramp_s=30.0)
-        t0 = time.perf_counter()
+        t0 = clock()
         if block:
             sim.model.run(n)
         else:
             for k in range(1, n + 1):
                 sim.advance_to(k * args.step)  # returns the outputs
-        return time.perf_counter() - t0
+        return clock() - t0
 
     for label, inputs in (("irregular", sea), ("calm", calm)):
         report(f"native advance_to, {label}", min(native(inputs) for _ in range(args.repeat)))
