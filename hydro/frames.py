@@ -12,6 +12,10 @@ T = [[0, 1, 0], [1, 0, 0], [0, 0, -1]] (NED -> ENU, its own inverse) and D = dia
   R_enu_flu = T R_ned_frd D, which in Euler angles is roll' = roll, pitch' = -pitch, yaw' = pi/2 - yaw;
   linear/angular velocity in FLU = D (u, v, w), D (p, q, r) = (u, -v, -w), (p, -q, -r).
 (docs/theory/timedomain.md section 2.)
+
+An accelerometer fixed to the body measures the specific force f = a - g (a the acceleration of its point relative
+to the earth, g = (0, 0, +g) in NED), in its own axes: f_frd = R_ned_frd^T (a_ned - g_ned), reported in FLU
+(`specific_force_flu`): at rest and level f_flu = (0, 0, +g) (docs/theory/imu.md).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["EnuPose", "ned_to_enu", "quaternion_from_euler", "euler_from_quaternion", "rotation_ned_frd",
-           "NED_TO_ENU", "FRD_TO_FLU"]
+           "specific_force_flu", "NED_TO_ENU", "FRD_TO_FLU"]
 
 NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 FRD_TO_FLU = np.diag([1.0, -1.0, -1.0])
@@ -36,6 +40,15 @@ def rotation_ned_frd(roll: float, pitch: float, yaw: float) -> np.ndarray:
     return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
                      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
                      [-sp, cp * sr, cp * cr]])
+
+
+def specific_force_flu(roll: float, pitch: float, yaw: float, accel_ned, g: float) -> np.ndarray:
+    """Specific force f = a - g of a body-fixed accelerometer in FLU axes [m/s^2]: accel_ned the acceleration of
+    its point relative to the earth (NED), the attitude (roll, pitch, yaw) of FRD in NED, g > 0 the gravity.
+    f_flu = D R^T (a - (0, 0, g)), D = FRD_TO_FLU; level and at rest: (0, 0, +g)."""
+    a = np.asarray(accel_ned, dtype=float)
+    f_frd = rotation_ned_frd(roll, pitch, yaw).T @ (a - np.array([0.0, 0.0, float(g)]))
+    return FRD_TO_FLU @ f_frd
 
 
 def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:

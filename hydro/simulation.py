@@ -20,18 +20,20 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
+import stat
 import threading
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import waves as W
-from .frames import EnuPose, ned_to_enu
+from .frames import EnuPose, ned_to_enu, specific_force_flu
 from .timedomain import InputError, MemoryModel, ModelOutputs, ShipMotionModel
 from .timedomain import check_finite as _finite
 
 __all__ = ["ShipSimulation", "RegularWaveSpec", "IrregularSeaSpec", "InputError", "relative_wave_direction",
-           "load_model_data"]
+           "load_model_data", "ImuOutputs"]
 
 # the steepest regular wave the linear model accepts (H/lambda; Stokes' limit is 1/7)
 MAX_STEEPNESS = 1.0 / 7.0
@@ -69,6 +71,17 @@ class IrregularSeaSpec:
     seed: int = 1
 
 
+@dataclass(frozen=True)
+class ImuOutputs:
+    """What a body-fixed inertial sensor at the model's reference point measures, in REP 103 frames: orientation
+    (x, y, z, w) of FLU in ENU, angular velocity [rad/s] and specific force (acceleration minus gravity) [m/s^2] in
+    FLU: at rest and level (0, 0, +g) (docs/theory/imu.md)."""
+
+    orientation: tuple
+    angular_velocity: tuple
+    linear_acceleration: tuple
+
+
 @dataclass
 class _ModelData:
     tables: object
@@ -87,6 +100,8 @@ def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) ->
 
     digest = hashlib.sha256()
     try:
+        if not stat.S_ISREG(os.stat(path).st_mode):  # a FIFO or a device would block or never end
+            raise TableError(f"table file {path!r} is not a regular file")
         with open(path, "rb") as fh:
             for block in iter(lambda: fh.read(1 << 20), b""):
                 digest.update(block)
@@ -290,6 +305,25 @@ class ShipSimulation:
     # ------------------------------------------------------------------ outputs
     def outputs(self) -> ModelOutputs:
         return self.model.outputs()
+
+    def imu(self, turn_rate: float = 0.0) -> ImuOutputs:
+        """The inertial sensor's outputs now (ImuOutputs; docs/theory/imu.md). turn_rate: the rate psi0_dot [rad/s,
+        NED sense: positive = turning to starboard] at which the caller turns the mean course by set_heading; it adds
+        to the yaw rate and its kinematics to the acceleration (centripetal U psi0_dot, the turning of the drift and
+        the sway). With the course frame x along psi0, y starboard, z down, the reference point accelerates by
+            a_c = (-psi0_dot (V0 + 2 eta2_dot), eta2_ddot + psi0_dot U - psi0_dot^2 eta2, eta3_ddot),
+        eta2, eta3 the wave-induced sway and heave, V0 = -U beta0; a_ned = Rz(psi0) a_c, f = R^T (a_ned - g)."""
+        rc = _finite("turn rate", turn_rate)
+        m = self.model
+        o = m.outputs()
+        q, qd, qdd = m.state[0:5], m.state[5:10], m.accelerations()
+        V0 = -m.U * m.beta0
+        ax, ay = -rc * (V0 + 2.0 * qd[0]), qdd[0] + rc * m.U - rc * rc * q[0]
+        c, s = math.cos(m.heading), math.sin(m.heading)
+        f = specific_force_flu(o.roll, o.pitch, o.yaw, (c * ax - s * ay, s * ax + c * ay, qdd[1]), m.g)
+        e = ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r + rc)
+        return ImuOutputs(orientation=e.orientation, angular_velocity=e.angular_velocity,
+                          linear_acceleration=(float(f[0]), float(f[1]), float(f[2])))
 
     def enu(self) -> EnuPose:
         o = self.model.outputs()

@@ -480,6 +480,11 @@ class ShipMotionModel:
             return 0.0
         return float(np.sum(self._amplitudes(self.t) * np.cos(self._phase)))
 
+    def accelerations(self) -> np.ndarray:
+        """q_dd (sway, heave, roll, pitch, yaw accelerations) at the present time: the equation of motion's right-hand
+        side, (Ac s + Bc F(t))[5:10] with the exciting force F(t) of this instant (section 3)."""
+        return (self._Ac[5:10] @ self.state + self._Bc[5:10] @ self._F_prev).copy()
+
     def outputs(self) -> ModelOutputs:
         q = self.state[0:5]
         qd = self.state[5:10]

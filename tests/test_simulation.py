@@ -126,3 +126,27 @@ def test_relative_direction_and_enu(table_path):
     U = sim.tables.speed[0]
     assert e.position[0] == pytest.approx(10.0 * U) and abs(e.position[1]) < 1e-9  # heading east: +x in ENU
     assert e.yaw == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_table_path_that_is_not_a_regular_file_is_refused_before_it_is_read(tmp_path):
+    """A FIFO (open() would block until a writer comes) and a character device (/dev/zero: reading never ends)."""
+    import os
+
+    fifo = tmp_path / "table.npz"
+    os.mkfifo(fifo)
+    import threading
+
+    for path in (str(fifo), "/dev/zero", str(tmp_path)):
+        result = {}
+
+        def load(p=path):
+            try:
+                load_model_data(p)
+            except Exception as exc:  # noqa: BLE001 - judged below
+                result["exc"] = exc
+
+        th = threading.Thread(target=load, daemon=True)  # without the check a FIFO or /dev/zero never returns
+        th.start()
+        th.join(timeout=10.0)
+        assert not th.is_alive(), f"{path}: load_model_data did not return"
+        assert isinstance(result.get("exc"), TableError) and "not a regular file" in str(result["exc"]), result
