@@ -6,6 +6,11 @@ the node) closes the open chunk and flushes the file to the operating system at 
 a SIGKILLed process therefore loses at most about that much data (the file then has no summary and footer:
 `read_log` falls back to a sequential stream read and reports `truncated=True`). `close()` writes the summary and
 the footer (a complete, indexed file). Not fsync'ed: a power cut may lose what the kernel had not written yet.
+`recover_log(src, dst)` rewrites such a truncated file (or any readable one) into a complete MCAP.
+
+Log times are non-decreasing over the whole file: `write` clamps a log_time earlier than the previous one to it
+(a clock that stepped back) and counts it in `clamped`; the node gives every message the same clock's time of
+writing, so in a normal run nothing is clamped.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from mcap.writer import CompressionType, Writer
 
 from .msgdefs import schema_text
 
-__all__ = ["McapLog", "LogContents", "read_log", "LogError"]
+__all__ = ["McapLog", "LogContents", "read_log", "recover_log", "LogError", "main_recover"]
 
 
 class LogError(RuntimeError):
@@ -32,11 +37,12 @@ class McapLog:
     `write(channel_id, data, log_time_ns, publish_time_ns)` appends serialised CDR bytes."""
 
     def __init__(self, path: str, flush_period: float = 0.5, chunk_size: int = 64 * 1024,
-                 compression: str = "zstd", metadata: dict | None = None):
+                 compression: str = "zstd", metadata: dict | None = None, overwrite: bool = False):
+        """overwrite False: FileExistsError if path exists (created exclusively, no race)."""
         d = os.path.dirname(os.path.abspath(path))
         os.makedirs(d, exist_ok=True)
         self.path = path
-        self._file = open(path, "wb")
+        self._file = open(path, "wb" if overwrite else "xb")
         comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=comp)
         self._writer.start(profile="ros2", library="hydro ros2_node")
@@ -46,6 +52,8 @@ class McapLog:
         self.counts: dict[str, int] = {}
         self._topic_of: dict[int, str] = {}
         self.flush_period = float(flush_period)
+        self._last_log_time = 0
+        self.clamped = 0          # messages whose log_time was raised to the previous one
         self._last_flush = time.monotonic()
         self.closed = False
         if metadata:
@@ -72,7 +80,12 @@ class McapLog:
         if self.closed:
             return
         seq = self._sequence[channel_id] = self._sequence[channel_id] + 1
-        self._writer.add_message(channel_id=channel_id, log_time=int(log_time_ns), data=data,
+        log_time_ns = int(log_time_ns)
+        if log_time_ns < self._last_log_time:
+            log_time_ns = self._last_log_time
+            self.clamped += 1
+        self._last_log_time = log_time_ns
+        self._writer.add_message(channel_id=channel_id, log_time=log_time_ns, data=data,
                                  publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns),
                                  sequence=seq)
         self.counts[self._topic_of[channel_id]] += 1
@@ -199,3 +212,83 @@ def read_log(path: str, topics=None, decode: bool = True) -> LogContents:
         out.truncated = True
     out.messages.sort(key=lambda m: m.log_time)  # stable: same-time messages keep their file order
     return out
+
+
+def recover_log(src: str, dst: str, overwrite: bool = False) -> dict:
+    """Rewrite the MCAP log src (complete, or cut short by a killed writer: its records up to the first damaged
+    one) into a complete MCAP file dst - schemas, channels, metadata, the messages in non-decreasing log_time
+    (stable), then summary, indexes and footer - readable by any MCAP reader (mcap's make_reader, rosbags).
+    Written to dst + '.part' and renamed at the end (no half-written dst). Returns {messages, counts, truncated,
+    error}. Raises LogError for an unreadable src, dst = src or an existing dst (unless overwrite)."""
+    if os.path.exists(dst) and os.path.exists(src) and os.path.samefile(src, dst):
+        raise LogError(f"output {dst!r} is the input file")
+    if os.path.exists(dst) and not overwrite:
+        raise LogError(f"output {dst!r} exists (not overwritten)")
+    contents = read_log(src, decode=False)   # LogError for a missing, empty or foreign file
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    with open(src, "rb") as f:                # the records themselves (ids, encodings, schema bytes)
+        try:
+            for rec in StreamReader(f, validate_crcs=True).records:
+                if isinstance(rec, Schema):
+                    schemas.setdefault(rec.id, rec)
+                elif isinstance(rec, Channel):
+                    channels.setdefault(rec.id, rec)
+        except Exception:  # the damaged tail, already reported by read_log
+            pass
+    by_topic = {ch.topic: ch for ch in channels.values()}
+    part = dst + ".part"
+    try:
+        with open(part, "wb") as out:
+            w = Writer(out, chunk_size=64 * 1024, compression=CompressionType.ZSTD)
+            w.start(profile="ros2", library="hydro ros2_node (recovered)")
+            sid = {old: w.register_schema(name=s.name, encoding=s.encoding, data=s.data)
+                   for old, s in sorted(schemas.items())}
+            cid = {old: w.register_channel(topic=c.topic, message_encoding=c.message_encoding,
+                                           schema_id=sid.get(c.schema_id, 0), metadata=dict(c.metadata))
+                   for old, c in sorted(channels.items())}
+            for name, md in contents.metadata.items():
+                w.add_metadata(name, md)
+            for m in contents.messages:   # read_log sorted them by log_time (stable)
+                w.add_message(channel_id=cid[by_topic[m.topic].id], log_time=m.log_time, data=m.data,
+                              publish_time=m.publish_time, sequence=m.sequence)
+            w.finish()
+        os.replace(part, dst)
+    finally:
+        if os.path.exists(part):
+            os.remove(part)
+    return {"messages": len(contents.messages), "counts": dict(contents.counts), "truncated": contents.truncated,
+            "error": contents.error}
+
+
+def main_recover(argv=None) -> int:
+    """ship-motion-recover IN.mcap OUT.mcap [--force]: a complete MCAP from a crash-truncated log."""
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(prog="ship-motion-recover",
+                                 description="Rewrite an MCAP log cut short by a crash (no summary, index or "
+                                             "footer) into a complete MCAP file; a complete log is copied as is "
+                                             "(re-indexed).")
+    ap.add_argument("input", help="MCAP log (complete or truncated)")
+    ap.add_argument("output", help="the complete MCAP file to write (must not exist unless --force)")
+    ap.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    args = ap.parse_args(argv)
+    try:
+        r = recover_log(args.input, args.output, overwrite=args.force)
+    except LogError as exc:
+        print(f"ship-motion-recover: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"ship-motion-recover: error: {args.output!r}: {exc.strerror}", file=sys.stderr)
+        return 2
+    state = f"input truncated ({r['error'] or 'no footer'})" if r["truncated"] else "input was complete"
+    print(f"ship-motion-recover: wrote {args.output}: {r['messages']} messages on {len(r['counts'])} topics; "
+          f"{state}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main_recover())

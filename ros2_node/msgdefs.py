@@ -3,7 +3,10 @@ schema text: it is read from the installed packages' share/<pkg>/msg/*.msg files
 
 `schema_text("nav_msgs/msg/Odometry")` is the `ros2msg` schema rosbag2 writes: the type's own .msg text, then every
 type it depends on (recursively, each once, in first-use order) after a separator line of 80 '=' and a line
-`MSG: pkg/Type`. `message_class("nav_msgs/msg/Odometry")` imports the rclpy message class.
+`MSG: pkg/Type`. `message_class("nav_msgs/msg/Odometry")` imports the rclpy message class. Definitions of types
+not installed here (tf2_msgs/msg/TFMessage) are read from this package's msg/ folder, after the installed ones;
+`serializer(name)` gives the CDR encoder of a type: rclpy's where the type is importable, else mcap_ros2's
+encoder built from the schema text.
 """
 
 from __future__ import annotations
@@ -14,9 +17,10 @@ import os
 import re
 import sys
 
-__all__ = ["schema_text", "message_class", "type_name", "msg_file", "SEPARATOR"]
+__all__ = ["schema_text", "message_class", "type_name", "msg_file", "serializer", "SEPARATOR", "OWN_MSG_DIR"]
 
 SEPARATOR = "=" * 80
+OWN_MSG_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "msg")  # <pkg>/msg/<Type>.msg
 
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
               "int64", "uint64", "string", "wstring"}
@@ -28,6 +32,7 @@ def _share_dirs() -> list[str]:
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
         if prefix:
             dirs.append(os.path.join(prefix, "share"))
+    dirs.append(OWN_MSG_DIR)
     return dirs
 
 
@@ -113,3 +118,19 @@ def message_class(name: str):
         return getattr(module, typ)
     except AttributeError:
         raise ImportError(f"message type {pkg}/msg/{typ} is not available in {module.__name__}") from None
+
+
+@functools.lru_cache(maxsize=None)
+def serializer(name: str):
+    """msg -> CDR bytes for type 'pkg/msg/Type': rclpy.serialization.serialize_message if the type is importable,
+    else the encoder mcap_ros2 builds from schema_text(name) (it takes rclpy messages or dicts for the fields)."""
+    try:
+        message_class(name)
+    except ImportError:
+        from mcap_ros2._dynamic import serialize_dynamic
+
+        pkg, typ = _split(name)
+        return serialize_dynamic(f"{pkg}/msg/{typ}", schema_text(name))[f"{pkg}/msg/{typ}"]
+    from rclpy.serialization import serialize_message
+
+    return serialize_message

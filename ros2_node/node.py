@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import difflib
 import json
 import math
 import os
@@ -23,7 +24,7 @@ import rclpy
 import rclpy.exceptions
 import rclpy.signals
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
+from geometry_msgs.msg import PointStamped, PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -38,7 +39,13 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import Imu
 from std_msgs.msg import String
+
+try:  # /tf on the wire only with the real type; without it the transforms go to the MCAP log only
+    from tf2_msgs.msg import TFMessage
+except ImportError:
+    TFMessage = None
 
 from hydro.frames import ned_to_enu
 from hydro.simulation import (
@@ -49,15 +56,73 @@ from hydro.simulation import (
 )
 
 from .mcap_log import McapLog
-from .msgdefs import type_name
+from .msgdefs import serializer, type_name
 
 __all__ = ["ShipMotionNode", "NodeConfigError", "main", "run_demo", "spec_to_json", "spec_from_json",
-           "WAVE_KINDS"]
+           "WAVE_KINDS", "PARAMETERS", "help_text"]
 
 NODE_NAME = "ship_motion"
 WAVE_KINDS = ("none", "regular", "jonswap", "pm")
 EVENTS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+TF_TYPE = "tf2_msgs/msg/TFMessage"
+
+# name, default, run time changeable, range (or None), meaning: the one list the node declares and --help prints
+PARAMETERS = (
+    ("tables", "", False, None, "table file (.npz, hydro tables) of the ship: required; a regular file"),
+    ("rate_hz", 50.0, False, (0.1, 1000.0), "publishing rate [Hz]"),
+    ("dt", 0.05, False, (1e-3, 1.0), "model time step [s]"),
+    ("frame_id", "odom", False, None, "world-fixed ENU frame (REP 105)"),
+    ("child_frame_id", "base_link", False, None, "ship body frame, FLU (also the IMU's frame)"),
+    ("mcap_path", "", False, None, "MCAP log file ('' = runs/ship_motion_<date>_<time>.mcap); an existing file is "
+                                   "refused unless mcap_overwrite; never the tables file"),
+    ("mcap_overwrite", False, False, None, "replace an existing mcap_path"),
+    ("faster_than_real_time", False, False, None, "step as fast as possible (or at realtime_factor) and publish "
+                                                  "/clock"),
+    ("duration", 0.0, False, (0.0, 1e7), "model time to run [s], 0 = until stopped"),
+    ("max_turn_rate_deg_s", 3.0, False, (0.01, 30.0), "largest turn rate [deg/s]: cmd_velocity |angular.z| above it "
+                                                      "is rejected; a heading_deg change turns at this rate"),
+    ("realtime_factor", 0.0, True, (0.0, 1e6), "faster_than_real_time: target model/wall time ratio, 0 = maximum"),
+    ("heading_deg", 0.0, True, (-360.0, 720.0), "heading of the mean course [deg, clockwise from north]: the "
+                                                "initial one; a change turns to it at max_turn_rate_deg_s"),
+    ("drift_deg", 0.0, True, (-90.0, 90.0), "drift angle beta0 [deg], positive = drifting to port"),
+    ("speed_tolerance", 0.2, True, (0.0, 10.0), "cmd_velocity: accepted relative deviation of the speed from the "
+                                                "table's"),
+    ("waves.kind", "none", True, None, "sea state: none|regular|jonswap|pm"),
+    ("waves.amplitude", 1.0, True, (0.0, 50.0), "regular wave amplitude [m]"),
+    ("waves.period", 10.0, True, (0.1, 100.0), "regular wave period [s]"),
+    ("waves.hs", 3.0, True, (0.0, 50.0), "significant wave height [m]"),
+    ("waves.tp", 10.0, True, (0.1, 100.0), "peak period [s]"),
+    ("waves.direction_deg", 0.0, True, (-360.0, 720.0), "compass direction the waves come from [deg]"),
+    ("waves.gamma", 3.3, True, (1.0, 10.0), "JONSWAP peak enhancement"),
+    ("waves.spreading_s", 0.0, True, (0.0, 100.0), "cos-2s spreading exponent, 0 = long-crested"),
+    ("waves.n_frequencies", 200, True, (1, 5000), "number of wave frequencies"),
+    ("waves.seed", 1, True, (0, 2**31 - 1), "random phases seed"),
+    ("waves.ramp_s", 30.0, True, (0.0, 3600.0), "switch-on / cross-fade time of a sea state change [s]"),
+)
+
+
+def help_text() -> str:
+    """The parameter table ship-motion-node --help prints."""
+    kinds = {str: "string", float: "double", int: "integer", bool: "bool"}
+    lines = ["usage: ship-motion-node --ros-args -p tables:=FILE.npz [-p NAME:=VALUE ...]",
+             "",
+             "ROS 2 node publishing the motions of a drifting ship in waves (~/odom, ~/pose, ~/imu, "
+             "~/wave_elevation, ~/events; /tf to the MCAP log), subscribing ~/cmd_velocity; logs to MCAP.",
+             "Float parameters need a float literal (rate_hz:=50.0). Unknown parameter names are refused.",
+             "",
+             "parameters (name, type, default, run time changeable, meaning):"]
+    for name, default, runtime, rng, meaning in PARAMETERS:
+        d = repr(default) if isinstance(default, str) else str(default).lower() if isinstance(default, bool) \
+            else f"{default}"
+        r = (f" [{rng[0]}, {rng[1]}]" if isinstance(default, int) else f" [{rng[0]:g}, {rng[1]:g}]") if rng else ""
+        lines.append(f"  {name:<24} {kinds[type(default)]:<8} {d:<12} {'yes' if runtime else 'no ':<4} "
+                     f"{meaning}{r}")
+    lines.append(f"  {'use_sim_time':<24} {'bool':<8} {'false':<12} {'no ':<4} tick on /clock (rclpy's own)")
+    lines += ["", "ship-motion-node -h | --help: this text (no ROS, no table). Topics and frames: ros2_node/README.md."]
+    return "\n".join(lines)
 
 
 class NodeConfigError(RuntimeError):
@@ -113,45 +178,17 @@ class ShipMotionNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        # ---------------------------------------------------------------- parameters (fixed at start)
-        self.declare_parameter("tables", "", _str("table file (.npz, hydro tables) of the ship: required",
-                                                  read_only=True))
-        self.declare_parameter("rate_hz", 50.0, _float("publishing rate [Hz]", 0.1, 1000.0, read_only=True))
-        self.declare_parameter("dt", 0.05, _float("model time step [s]", 1e-3, 1.0, read_only=True))
-        self.declare_parameter("frame_id", "odom", _str("world-fixed ENU frame (REP 105)", read_only=True))
-        self.declare_parameter("child_frame_id", "base_link", _str("ship body frame, FLU", read_only=True))
-        self.declare_parameter("mcap_path", "", _str("MCAP log file ('' = runs/ship_motion_<time>.mcap)",
-                                                     read_only=True))
-        self.declare_parameter("faster_than_real_time", False,
-                               _bool("step as fast as possible (or at realtime_factor) and publish /clock",
-                                     read_only=True))
-        self.declare_parameter("duration", 0.0, _float("model time to run [s], 0 = until stopped", 0.0, 1e7,
-                                                       read_only=True))
-        # ---------------------------------------------------------------- parameters (changeable at run time)
-        self.declare_parameter("realtime_factor", 0.0,
-                               _float("faster_than_real_time: target model/wall time ratio, 0 = maximum",
-                                      0.0, 1e6))
-        self.declare_parameter("heading_deg", 0.0, _float("heading of the mean course [deg, clockwise from "
-                                                          "north]; setting it overrides the integrated yaw rate",
-                                                          -360.0, 720.0))
-        self.declare_parameter("drift_deg", 0.0, _float("drift angle beta0 [deg], positive = drifting to port",
-                                                        -90.0, 90.0))
-        self.declare_parameter("speed_tolerance", 0.2, _float("cmd_velocity: accepted relative deviation of the "
-                                                              "speed from the table's", 0.0, 10.0))
-        self.declare_parameter("waves.kind", "none", _str("sea state", additional="none|regular|jonswap|pm"))
-        self.declare_parameter("waves.amplitude", 1.0, _float("regular wave amplitude [m]", 0.0, 50.0))
-        self.declare_parameter("waves.period", 10.0, _float("regular wave period [s]", 0.1, 100.0))
-        self.declare_parameter("waves.hs", 3.0, _float("significant wave height [m]", 0.0, 50.0))
-        self.declare_parameter("waves.tp", 10.0, _float("peak period [s]", 0.1, 100.0))
-        self.declare_parameter("waves.direction_deg", 0.0, _float("compass direction the waves come from [deg]",
-                                                                  -360.0, 720.0))
-        self.declare_parameter("waves.gamma", 3.3, _float("JONSWAP peak enhancement", 1.0, 10.0))
-        self.declare_parameter("waves.spreading_s", 0.0, _float("cos-2s spreading exponent, 0 = long-crested",
-                                                                0.0, 100.0))
-        self.declare_parameter("waves.n_frequencies", 200, _int("number of wave frequencies", 1, 5000))
-        self.declare_parameter("waves.seed", 1, _int("random phases seed", 0, 2**31 - 1))
-        self.declare_parameter("waves.ramp_s", 30.0, _float("switch-on / cross-fade time of a sea state change "
-                                                            "[s]", 0.0, 3600.0))
+        for name, default, runtime, rng, meaning in PARAMETERS:
+            ro = not runtime
+            if isinstance(default, bool):
+                desc = _bool(meaning, read_only=ro)
+            elif isinstance(default, float):
+                desc = _float(meaning, *(rng or (None, None)), read_only=ro)
+            elif isinstance(default, int):
+                desc = _int(meaning, *rng)
+            else:
+                desc = _str(meaning, read_only=ro, additional="|".join(WAVE_KINDS) if name == "waves.kind" else "")
+            self.declare_parameter(name, default, desc)
         self._declared = [n for n in self.list_parameters([], 0).names if n != "use_sim_time"]
         p = self._params()
         self.rate_hz = p["rate_hz"]
@@ -159,11 +196,32 @@ class ShipMotionNode(Node):
         self.ftrt = p["faster_than_real_time"]
         self.duration = p["duration"]
         self.k_end = math.ceil(self.duration * self.rate_hz - 1e-9) if self.duration > 0 else None
+        self.max_turn_rate = math.radians(p["max_turn_rate_deg_s"])   # [rad/s]
 
-        # ---------------------------------------------------------------- the model
+        # ---------------------------------------------------------------- cheap checks before the table is read
+        unknown = sorted(set(getattr(self, "_parameter_overrides", {})) - set(self._declared) - {"use_sim_time"})
+        if unknown:
+            hints = []
+            for name in unknown:
+                close = difflib.get_close_matches(name, self._declared, n=1)
+                hints.append(f"{name!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+            raise NodeConfigError(f"unknown parameter(s) {', '.join(hints)}: see ship-motion-node --help")
         if not p["tables"]:
             raise NodeConfigError("parameter 'tables' (path of a hydro table file, .npz) is required: "
                                   "--ros-args -p tables:=FILE.npz")
+        path = p["mcap_path"] or os.path.join("runs", time.strftime("ship_motion_%Y%m%d_%H%M%S.mcap"))
+        if os.path.abspath(path) == os.path.abspath(p["tables"]) or (
+                os.path.exists(path) and os.path.exists(p["tables"]) and os.path.samefile(path, p["tables"])):
+            raise NodeConfigError(f"mcap_path {path!r} is the tables file: refusing to overwrite it")
+        if os.path.isdir(path):
+            raise NodeConfigError(f"mcap_path {path!r} is a folder, not a file")
+        if os.path.lexists(path) and not p["mcap_overwrite"]:
+            raise NodeConfigError(f"mcap_path {path!r} exists: choose another file or set mcap_overwrite:=true")
+
+        # ---------------------------------------------------------------- the model
+        self.get_logger().info(f"loading {p['tables']} and fitting the fluid memory (the first time for a table "
+                               f"takes a few seconds)...")
+        t_load = time.perf_counter()
         try:
             self.sim = ShipSimulation.from_file(p["tables"], dt=p["dt"], heading_deg=p["heading_deg"],
                                                 beta0_deg=p["drift_deg"])
@@ -171,8 +229,13 @@ class ShipMotionNode(Node):
             self.sim.set_waves(self.waves, ramp_s=self.ramp_s)
         except (ValueError, OSError) as exc:   # InputError and hydro.tables.TableError are ValueErrors
             raise NodeConfigError(str(exc)) from None
+        self.get_logger().info(f"model ready in {time.perf_counter() - t_load:.1f} s "
+                               f"({self.sim.memory.n_states} memory states)")
         self.speed = float(self.sim.tables.speed[self.sim.fn_index])
         self.heading_deg, self.drift_deg, self.yaw_rate = p["heading_deg"], p["drift_deg"], 0.0
+        self.heading_target = None  # a heading_deg change being turned to [deg]
+        self.turn_rate = 0.0        # ENU yaw rate of the mean course over the last grid interval [rad/s]
+        self._failures = 0          # callbacks that raised (logged, state kept)
         self._pending: dict = {}
         self._k = -1                # last tick done
         self.start_ns = None        # stamp of model time 0
@@ -181,10 +244,13 @@ class ShipMotionNode(Node):
         self._lateness = collections.deque(maxlen=100_000)  # timer callback time - nominal tick time [ns]
 
         # ---------------------------------------------------------------- MCAP log
-        path = p["mcap_path"] or os.path.join("runs", time.strftime("ship_motion_%Y%m%d_%H%M%S.mcap"))
         try:
             self.log = McapLog(path, metadata={"node": self.get_fully_qualified_name(),
-                                               "parameters": json.dumps(p), "speed": self.speed})
+                                               "parameters": json.dumps(p), "speed": self.speed},
+                               overwrite=p["mcap_overwrite"])
+        except FileExistsError:
+            raise NodeConfigError(f"mcap_path {path!r} exists: choose another file or set mcap_overwrite:=true"
+                                  ) from None
         except OSError as exc:
             raise NodeConfigError(f"cannot write the MCAP log {path!r}: {exc.strerror}") from None
         self.mcap_path = path
@@ -194,26 +260,56 @@ class ShipMotionNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, "~/pose", 10)
         self.wave_pub = self.create_publisher(PointStamped, "~/wave_elevation", 10)
         self.events_pub = self.create_publisher(String, "~/events", EVENTS_QOS)
+        self.imu_pub = self.create_publisher(Imu, "~/imu", 10)
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10) if self.ftrt else None
-        self.cmd_sub = self.create_subscription(TwistStamped, "~/cmd_velocity", self.on_cmd_velocity, 10, raw=True)
-        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.tf_pub = self.create_publisher(TFMessage, "/tf", 100) if TFMessage is not None else None
+        self.cmd_sub = self.create_subscription(TwistStamped, "~/cmd_velocity", self._guard(self.on_cmd_velocity),
+                                                10, raw=True)
+        self.add_on_set_parameters_callback(self._guard(self.on_set_parameters, rejected=SetParametersResult(
+            successful=False, reason="internal error while validating (logged); nothing changed")))
         self._channels = {pub: self.log.channel(pub.topic_name, type_name(pub.msg_type))
-                          for pub in (self.odom_pub, self.pose_pub, self.wave_pub, self.events_pub)
+                          for pub in (self.odom_pub, self.pose_pub, self.imu_pub, self.wave_pub, self.events_pub)
                           + ((self.clock_pub,) if self.clock_pub else ())}
+        self._tf_channel = self.log.channel("/tf", TF_TYPE)
+        self._tf_serialize = serializer(TF_TYPE)
         self._cmd_channel = self.log.channel(self.cmd_sub.topic_name, type_name(TwistStamped))
-        self._odom, self._pose, self._wave = Odometry(), PoseStamped(), PointStamped()
+        self._odom, self._pose, self._wave, self._imu = Odometry(), PoseStamped(), PointStamped(), Imu()
+        self._tf = TransformStamped()
         self._odom.header.frame_id = self._pose.header.frame_id = self._wave.header.frame_id = self.frame_id
-        self._odom.child_frame_id = self.child_frame_id
+        self._tf.header.frame_id = self.frame_id
+        self._odom.child_frame_id = self._tf.child_frame_id = self._imu.header.frame_id = self.child_frame_id
 
         # ---------------------------------------------------------------- timers
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         if self.ftrt:
-            self.timer = self.create_timer(0.001, self.on_ftrt_batch, clock=wall)
-        else:
-            self.timer = self.create_timer(1.0 / self.rate_hz, self.on_timer)  # the node's clock: sim time too
-        self.flush_timer = self.create_timer(0.5, self.log.flush_if_due, clock=wall)
+            self.timer = self.create_timer(0.001, self._guard(self.on_ftrt_batch), clock=wall)
+        else:   # the node's clock: sim time too
+            self.timer = self.create_timer(1.0 / self.rate_hz, self._guard(self.on_timer))
+        self.flush_timer = self.create_timer(0.5, self._guard(self.log.flush_if_due), clock=wall)
         self.get_logger().info(f"{p['tables']}: U = {self.speed:.3f} m/s, {self.rate_hz:g} Hz"
-                               f"{' faster than real time' if self.ftrt else ''}, log {path}")
+                               f"{' faster than real time' if self.ftrt else ''}, log {path}"
+                               f"{'' if self.tf_pub else '; /tf: tf2_msgs not installed, transforms logged only'}")
+
+    def _guard(self, callback, rejected=None):
+        """callback wrapped so that no exception escapes into the executor: it is logged (throttled) with an
+        'error' event, the node's state stays as it was, `rejected` is returned."""
+        name = getattr(callback, "__name__", "callback")
+
+        def guarded(*args):
+            try:
+                return callback(*args)
+            except Exception as exc:  # noqa: BLE001 - the node must keep running on its last good state
+                self._failures += 1
+                self.get_logger().error(f"{name} failed (last good state kept): {type(exc).__name__}: {exc}",
+                                        throttle_duration_sec=1.0)
+                try:
+                    self._event({"event": "error", "source": name, "reason": f"{type(exc).__name__}: {exc}"})
+                except Exception:  # noqa: BLE001 - the log itself failed: nothing more to do
+                    pass
+                return rejected
+
+        guarded.__name__ = name
+        return guarded
 
     # ------------------------------------------------------------------ parameters
     def _params(self, overrides=()) -> dict:
@@ -252,6 +348,7 @@ class ShipMotionNode(Node):
                 if not math.isfinite(new["heading_deg"]):
                     raise InputError(f"heading_deg = {new['heading_deg']} must be finite")
                 pending["heading"] = float(new["heading_deg"])
+                self._pending.pop("yaw_rate", None)   # the heading change replaces a command's turn
         except InputError as exc:
             reason = f"rejected {', '.join(sorted(names))}: {exc}"
             self.get_logger().warning(reason)
@@ -264,9 +361,14 @@ class ShipMotionNode(Node):
 
     # ------------------------------------------------------------------ input
     def on_cmd_velocity(self, data: bytes):
-        """The manoeuvring model's low-frequency body velocity (FLU): beta0 = atan2(v, u), yaw rate angular.z."""
+        """The manoeuvring model's low-frequency body velocity (FLU): beta0 = atan2(v, u), yaw rate angular.z.
+        linear.z, angular.x and angular.y are ignored (no commanded heave, roll or pitch), but must be finite."""
         self.log.write(self._cmd_channel, data, self._now_ns())
-        msg = deserialize_message(data, TwistStamped)
+        try:
+            msg = deserialize_message(data, TwistStamped)
+        except Exception as exc:  # noqa: BLE001 - malformed CDR
+            self._reject(f"undecodable message ({type(exc).__name__})")
+            return
         lin, ang = msg.twist.linear, msg.twist.angular
         u, v, r = lin.x, lin.y, ang.z
         try:
@@ -274,18 +376,24 @@ class ShipMotionNode(Node):
                 raise InputError(f"frame_id {msg.header.frame_id!r} is not the body frame {self.child_frame_id!r}")
             if not all(math.isfinite(c) for c in (lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)):
                 raise InputError(f"non-finite velocity {(u, v, lin.z, ang.x, ang.y, r)}")
+            if abs(r) > self.max_turn_rate:
+                raise InputError(f"turn rate angular.z = {r:.6g} rad/s beyond max_turn_rate_deg_s = "
+                                 f"{math.degrees(self.max_turn_rate):g} deg/s")
             speed, tol = math.hypot(u, v), self.get_parameter("speed_tolerance").value
-            if u <= 0 or abs(speed - self.speed) > tol * self.speed:
-                raise InputError(f"speed {speed:.3f} m/s (u = {u:.3f}) is not within {100 * tol:g} % of the "
+            if u <= 0 or not abs(speed - self.speed) <= tol * self.speed:   # (hypot may overflow to inf)
+                raise InputError(f"speed {speed:.6g} m/s (u = {u:.6g}) is not within {100 * tol:g} % of the "
                                  f"table's {self.speed:.3f} m/s")
             beta = math.degrees(math.atan2(v, u))
             self.sim.check_drift(beta)
         except InputError as exc:
-            self.get_logger().warning(f"cmd_velocity ignored (last good input kept): {exc}",
-                                      throttle_duration_sec=1.0)
-            self._event({"event": "rejected_input", "source": "cmd_velocity", "reason": str(exc)})
+            self._reject(str(exc))
             return
         self._pending.update(drift=beta, yaw_rate=float(r))
+        self._pending.pop("heading", None)   # the command's turn replaces a heading change not yet applied
+
+    def _reject(self, reason: str):
+        self.get_logger().warning(f"cmd_velocity ignored (last good input kept): {reason}", throttle_duration_sec=1.0)
+        self._event({"event": "rejected_input", "source": "cmd_velocity", "reason": reason})
 
     # ------------------------------------------------------------------ time
     def _stamp_ns(self, k: int) -> int:
@@ -302,6 +410,7 @@ class ShipMotionNode(Node):
                      "dt": self.sim.dt, "heading_deg": self.heading_deg, "drift_deg": self.drift_deg,
                      "waves": spec_to_json(self.waves), "ramp_s": self.ramp_s, "speed": self.speed,
                      "max_drift_deg": self.sim.max_drift_deg, "faster_than_real_time": self.ftrt,
+                     "max_turn_rate_deg_s": math.degrees(self.max_turn_rate),
                      "frame_id": self.frame_id, "child_frame_id": self.child_frame_id})
 
     def on_timer(self):
@@ -344,15 +453,30 @@ class ShipMotionNode(Node):
         for j in range(self._k + 1, k + 1):
             out = self.sim.advance_to(j / self.rate_hz)
             if j == k:
-                self._publish(out, self._stamp_ns(k))
                 self._k = k
+                self._publish(out, self._stamp_ns(k))
                 self._apply_pending(k)
-            if self.yaw_rate != 0.0:  # ENU yaw rate (z up): the compass heading turns the other way
-                self.heading_deg = (self.heading_deg - math.degrees(self.yaw_rate) / self.rate_hz) % 360.0
-                self.sim.set_heading(self.heading_deg)
+            self._turn()
         self._k = k
         if self.k_end is not None and k >= self.k_end:
             self.stop("duration")
+
+    def _turn(self):
+        """The mean course over the next grid interval: towards a heading_deg target at max_turn_rate, else at the
+        commanded yaw rate (ENU, z up: the compass heading turns the other way). Sets turn_rate [rad/s, ENU]."""
+        step_deg = 0.0
+        if self.heading_target is not None:
+            rest = (self.heading_target - self.heading_deg + 180.0) % 360.0 - 180.0   # shortest way, [-180, 180)
+            max_step = math.degrees(self.max_turn_rate) / self.rate_hz
+            step_deg = max(-max_step, min(max_step, rest))
+            if abs(rest) <= max_step:
+                self.heading_target = None
+        elif self.yaw_rate != 0.0:
+            step_deg = -math.degrees(self.yaw_rate) / self.rate_hz
+        self.turn_rate = -math.radians(step_deg) * self.rate_hz
+        if step_deg != 0.0:
+            self.heading_deg = (self.heading_deg + step_deg) % 360.0
+            self.sim.set_heading(self.heading_deg)
 
     def _apply_pending(self, k: int):
         if not self._pending:
@@ -370,43 +494,62 @@ class ShipMotionNode(Node):
                 ev["drift_deg"] = self.drift_deg
             if "yaw_rate" in pend:
                 self.yaw_rate = ev["yaw_rate"] = pend["yaw_rate"]
-            if "heading" in pend:
-                self.heading_deg = pend["heading"]
-                self.sim.set_heading(self.heading_deg)
-                ev["heading_deg"] = self.heading_deg
+                self.heading_target = None
+            if "heading" in pend:   # turned to at max_turn_rate from now on; the commanded yaw rate ends
+                self.heading_target = ev["heading_target_deg"] = pend["heading"] % 360.0
+                self.yaw_rate = 0.0
         except InputError as exc:  # validated before: should not happen
             self.get_logger().warning(f"input not applied: {exc}")
             ev["error"] = str(exc)
         self._event(ev)
 
     # ------------------------------------------------------------------ output
-    def _send(self, pub, msg, stamp_ns: int):
+    def _send(self, pub, msg, stamp_ns: int | None = None):
+        """Publish and log: log_time = the node's clock now (one clock for every record of the file, so log
+        times never decrease), publish_time = the message's stamp (outputs) or the same now (events)."""
         data = serialize_message(msg)
         pub.publish(data)
-        self.log.write(self._channels[pub], data, stamp_ns)
+        now = self._now_ns()
+        self.log.write(self._channels[pub], data, now, now if stamp_ns is None else stamp_ns)
 
     def _publish(self, o, stamp_ns: int):
         e = ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
+        imu = self.sim.imu(turn_rate=-self.turn_rate)   # the model's NED turn sense
         st = _stamp(stamp_ns)
         if self.clock_pub is not None:
             self._send(self.clock_pub, ClockMsg(clock=st), stamp_ns)
-        od, ps, wv = self._odom, self._pose, self._wave
-        od.header.stamp = ps.header.stamp = wv.header.stamp = st
+        od, ps, wv, im, tf = self._odom, self._pose, self._wave, self._imu, self._tf
+        od.header.stamp = ps.header.stamp = wv.header.stamp = im.header.stamp = tf.header.stamp = st
         pos, ori = od.pose.pose.position, od.pose.pose.orientation
         pos.x, pos.y, pos.z = e.position
         ori.x, ori.y, ori.z, ori.w = e.orientation
         lin, ang = od.twist.twist.linear, od.twist.twist.angular
         lin.x, lin.y, lin.z = e.linear_velocity
-        ang.x, ang.y, ang.z = e.angular_velocity
+        ang.x, ang.y, ang.z = imu.angular_velocity   # wave-induced rates + the mean-course turn
         ps.pose = od.pose.pose
         wv.point.x, wv.point.y, wv.point.z = e.position[0], e.position[1], float(o.wave_elevation)
+        im.orientation = od.pose.pose.orientation
+        im.angular_velocity = od.twist.twist.angular
+        a = im.linear_acceleration
+        a.x, a.y, a.z = imu.linear_acceleration
+        t, r = tf.transform.translation, tf.transform.rotation
+        t.x, t.y, t.z = e.position
+        r.x, r.y, r.z, r.w = e.orientation
         self._send(self.odom_pub, od, stamp_ns)
         self._send(self.pose_pub, ps, stamp_ns)
+        self._send(self.imu_pub, im, stamp_ns)
         self._send(self.wave_pub, wv, stamp_ns)
+        if self.tf_pub is not None:
+            tfm = TFMessage(transforms=[tf])
+            self.tf_pub.publish(tfm)
+            data = serialize_message(tfm)
+        else:
+            data = self._tf_serialize({"transforms": [tf]})
+        self.log.write(self._tf_channel, data, self._now_ns(), stamp_ns)
 
     def _event(self, d: dict):
         d.setdefault("k", self._k)
-        self._send(self.events_pub, String(data=json.dumps(d)), self._now_ns())
+        self._send(self.events_pub, String(data=json.dumps(d)))
 
     def timer_lateness_ms(self) -> dict:
         """Real-time mode: p50, p99 and max of |timer callback time - nominal tick time| [ms] (the node's own
@@ -426,6 +569,7 @@ class ShipMotionNode(Node):
         self.flush_timer.cancel()
         self._event({"event": "stop", "reason": reason, "k": self._k, "t": max(self._k, 0) / self.rate_hz,
                      "late_ticks": self.late_ticks, "timer_lateness_ms": self.timer_lateness_ms(),
+                     "failed_callbacks": self._failures, "log_time_clamped": self.log.clamped,
                      "counts": dict(self.log.counts)})
         self.log.close()
         self.get_logger().info(f"stopped ({reason}) at t = {max(self._k, 0) / self.rate_hz:.2f} s; "
@@ -442,6 +586,19 @@ def main(argv=None) -> int:
     """ship-motion-node [--ros-args -p tables:=FILE.npz ...]: runs until the duration is reached or SIGINT/SIGTERM
     (exit 0; the MCAP log is closed properly); exit 2 with a message for a missing or invalid parameter."""
     args = list(sys.argv if argv is None else [sys.argv[0], *argv])
+    from rclpy.utilities import remove_ros_args
+
+    try:
+        own = remove_ros_args(args)[1:]
+    except Exception:  # noqa: BLE001 - malformed --ros-args: rclpy.init reports it below
+        own = [a for a in args[1:] if a in ("-h", "--help")]
+    if "-h" in own or "--help" in own:
+        print(help_text())
+        return 0
+    if own:
+        print(f"ship-motion-node: error: unexpected argument(s) {' '.join(own)} (parameters go after --ros-args "
+              f"as -p NAME:=VALUE; see --help)", file=sys.stderr)
+        return 2
     stop = {"signal": None}
 
     def _handler(signum, _frame):

@@ -28,6 +28,15 @@ def _events_qos():
     return QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+MIN_RATE, MAX_RATE = 1e-3, 1e3   # playback speed factors accepted (1e-3: a 1 s log takes 17 min)
+MAX_WAIT_S = 3600.0
+
+
+def _check_rate(rate, error):
+    if not (isinstance(rate, (int, float)) and MIN_RATE <= rate <= MAX_RATE):   # also NaN, inf
+        raise error(f"rate {rate!r} must lie in [{MIN_RATE:g}, {MAX_RATE:g}] (a playback speed factor)")
+
+
 def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0, node=None,
            log: LogContents | None = None, localhost_only: bool = True) -> dict:
     """Republish the messages of an MCAP log with their original spacing divided by rate.
@@ -40,8 +49,7 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
     and the replayed span [s] and the largest lateness of a publication [s]."""
     import rclpy
 
-    if not rate > 0:
-        raise ValueError(f"rate {rate} must be > 0")
+    _check_rate(rate, ValueError)
     contents = log if log is not None else read_log(path, topics=topics, decode=False)
     msgs = contents.messages if topics is None else [m for m in contents.messages if m.topic in set(topics)]
     missing = [] if topics is None else sorted(set(topics) - set(contents.topics))
@@ -123,14 +131,17 @@ def main(argv=None) -> int:
     raw = list(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(prog="ship-motion-replay", description=__doc__.split("\n\n")[0])
     ap.add_argument("log", help="MCAP file written by ship-motion-node (or any ROS 2 MCAP)")
-    ap.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1.0 = original timing)")
+    ap.add_argument("--rate", type=float, default=1.0,
+                    help=f"playback speed factor in [{MIN_RATE:g}, {MAX_RATE:g}] (default 1.0 = original timing)")
     ap.add_argument("--topics", nargs="+", default=None, help="replay only these topics")
     ap.add_argument("--wait-subscribers", type=float, default=3.0, metavar="S",
                     help="wait up to S seconds for a subscriber before starting (default 3)")
     ap.add_argument("--list", action="store_true", help="print the topics, types and counts and exit")
     args = ap.parse_args(remove_ros_args(["ship-motion-replay", *raw])[1:])
-    if not args.rate > 0:
-        ap.error(f"--rate {args.rate} must be > 0")
+    if not MIN_RATE <= args.rate <= MAX_RATE:   # NaN and inf too
+        ap.error(f"--rate {args.rate!r} must lie in [{MIN_RATE:g}, {MAX_RATE:g}]")
+    if not 0.0 <= args.wait_subscribers <= MAX_WAIT_S:
+        ap.error(f"--wait-subscribers {args.wait_subscribers!r} must lie in [0, {MAX_WAIT_S:g}] s")
     try:
         contents = read_log(args.log, topics=args.topics, decode=False)
     except LogError as exc:
