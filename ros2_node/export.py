@@ -62,7 +62,7 @@ def export_log(path: str, out_dir: str, plot: bool = True) -> dict:
     files = {}
     for topic in sorted(log.topics):
         msgs = log.of(topic)
-        rows = [flatten(m.decoded) for m in msgs]
+        rows = [flatten(m.decoded) if m.decoded is not None else {"decode_error": m.decode_error} for m in msgs]
         columns = []
         seen = set()
         for r in rows:                 # sequences of varying length: the union of the columns, in order
@@ -84,14 +84,16 @@ def export_log(path: str, out_dir: str, plot: bool = True) -> dict:
 def _plot(log, path: str):
     odom_topic = next((t for t, n in log.topics.items() if n == "nav_msgs/msg/Odometry"), None)
     wave_topic = next((t for t in log.topics if t.endswith("/wave_elevation")), None)
-    if odom_topic is None or not log.of(odom_topic):
+    if odom_topic is None:
         return None
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    odom = log.of(odom_topic)
+    odom = [m for m in log.of(odom_topic) if m.decoded is not None]
+    if not odom:
+        return None
     t0 = odom[0].log_time
     t = [(m.log_time - t0) * 1e-9 for m in odom]
     pos = [m.decoded.pose.pose.position for m in odom]
@@ -117,7 +119,7 @@ def _plot(log, path: str):
     yaw_ax.plot(t, [math.degrees(a[2]) for a in ang], color="tab:green", lw=0.8)
     yaw_ax.set_ylabel("ENU yaw [deg] (green)")
     if wave_topic and log.of(wave_topic):
-        wv = log.of(wave_topic)
+        wv = [m for m in log.of(wave_topic) if m.decoded is not None]
         ax[3].plot([(m.log_time - t0) * 1e-9 for m in wv], [m.decoded.point.z for m in wv], label="wave elevation")
     ax[3].set_ylabel("wave elevation [m]")
     ax[3].set_xlabel(f"time since the first odometry [s] ({os.path.basename(log.path)})")

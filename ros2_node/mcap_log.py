@@ -122,6 +122,7 @@ class LogMessage:
     sequence: int
     data: bytes
     decoded: object = None
+    decode_error: str = ""      # the message's bytes did not decode with its schema (decoded stays None)
 
 
 @dataclass
@@ -152,7 +153,8 @@ class LogContents:
 def read_log(path: str, topics=None, decode: bool = True) -> LogContents:
     """Read an MCAP log sequentially (works for complete files and for files cut short by a crash; the
     messages of a partly written last chunk are lost). decode: also decode every message with mcap_ros2's
-    DecoderFactory (m.decoded). topics: keep only these. Raises LogError for a missing file or one that is not
+    DecoderFactory (m.decoded; a message whose bytes do not decode - a malformed input the node logged as
+    received - keeps decoded None and says why in m.decode_error). topics: keep only these. Raises LogError for a missing file or one that is not
     MCAP."""
     from mcap_ros2.decoder import DecoderFactory
 
@@ -197,7 +199,10 @@ def read_log(path: str, topics=None, decode: bool = True) -> LogContents:
                         if dec is None:
                             raise LogError(f"MCAP log {path!r}: cannot decode topic {ch.topic} "
                                            f"({ch.message_encoding}, schema {sch.name if sch else None})")
-                        m.decoded = dec(rec.data)
+                        try:
+                            m.decoded = dec(rec.data)
+                        except Exception as exc:  # noqa: BLE001 - one bad message (a logged bad input)
+                            m.decode_error = f"{type(exc).__name__}: {exc}"
                     out.messages.append(m)
                     out.counts[ch.topic] = out.counts.get(ch.topic, 0) + 1
             footer_seen = True

@@ -72,14 +72,17 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
         node = rclpy.create_node("ship_motion_replay")
         own_node = True
     try:
-        pubs = {}
+        pubs, skipped = {}, []
         for topic, tname in contents.topics.items():
             if topics is not None and topic not in topics:
                 continue
             try:
                 cls = message_class(tname)
             except ImportError as exc:
-                raise LogError(f"topic {topic}: {exc}") from None
+                if topics is not None:      # asked for by name: an error
+                    raise LogError(f"topic {topic}: {exc}") from None
+                skipped.append(topic)       # all topics: replay the others (/tf without tf2_msgs)
+                continue
             # events as the node (transient local); deep histories: a slow subscriber must not lose replayed data
             qos = _events_qos() if topic.endswith("/events") else 1000
             pubs[topic] = node.create_publisher(cls, topic, qos)
@@ -90,6 +93,7 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
             if any(p.get_subscription_count() for p in pubs.values()):
                 time.sleep(0.5)  # the subscriber's side of the match completes a little later
         counts = {t: 0 for t in pubs}
+        msgs = [m for m in msgs if m.topic in pubs]
         late = 0.0
         if msgs:
             t_log0 = msgs[0].log_time
@@ -115,7 +119,7 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
             replayed = 0.0
         span = (msgs[-1].log_time - msgs[0].log_time) * 1e-9 if msgs else 0.0
         return {"counts": counts, "messages": sum(counts.values()), "log_span_s": span, "replay_span_s": replayed,
-                "rate": rate, "max_late_s": late, "truncated_log": contents.truncated}
+                "rate": rate, "max_late_s": late, "truncated_log": contents.truncated, "skipped_topics": skipped}
     finally:
         if own_node:
             node.destroy_node()
@@ -166,6 +170,9 @@ def main(argv=None) -> int:
     finally:
         if rclpy.ok():
             rclpy.shutdown()
+    for topic in stats["skipped_topics"]:
+        print(f"ship-motion-replay: warning: {topic} not replayed: its type {contents.topics[topic]} is not "
+              f"installed", file=sys.stderr)
     print(f"replayed {stats['messages']} messages, {stats['log_span_s']:.3f} s of log in "
           f"{stats['replay_span_s']:.3f} s (rate {args.rate:g})", file=sys.stderr)
     return 0

@@ -265,3 +265,24 @@ def test_replay_refuses_bad_rates_before_anything_else(rate, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "ship-motion-replay: error:" in err and "--rate" in err and "Traceback" not in err
+
+
+def test_a_message_that_does_not_decode_is_kept_and_reading_goes_on(tmp_path):
+    """The node logs every cmd_velocity received, also malformed bytes: read_log and the export keep going."""
+    from ros2_node.export import export_log
+
+    path = str(tmp_path / "bad.mcap")
+    log = McapLog(path)
+    cmd = log.channel("/ship_motion/cmd_velocity", "geometry_msgs/msg/TwistStamped")
+    odom = log.channel("/ship_motion/odom", "nav_msgs/msg/Odometry")
+    log.write(odom, serialize_message(_odom(1)), 1)
+    log.write(cmd, b"\x00\x01 not CDR", 2)
+    log.write(odom, serialize_message(_odom(2)), 3)
+    log.close()
+    c = read_log(path)
+    assert not c.truncated and c.counts == {"/ship_motion/cmd_velocity": 1, "/ship_motion/odom": 2}
+    (bad,) = c.of("/ship_motion/cmd_velocity")
+    assert bad.decoded is None and bad.decode_error
+    r = export_log(path, str(tmp_path / "out"))
+    assert open(r["csv"]["/ship_motion/cmd_velocity"]).read().splitlines()[0] == \
+        "log_time_ns,publish_time_ns,decode_error"

@@ -32,6 +32,9 @@ from std_msgs.msg import String
 
 from hydro.frames import ned_to_enu
 from hydro.simulation import ShipSimulation
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
 from ros2_node.mcap_log import read_log
 from ros2_node.node import EVENTS_QOS, run_demo, spec_from_json
 
@@ -40,6 +43,7 @@ NODE = os.path.join(BIN, "ship-motion-node")
 REPLAY = os.path.join(BIN, "ship-motion-replay")
 TOL = 1e-9
 RATE = 50.0
+STARTUP_S = 120.0  # a node process loading its table and fitting the memory: ~10 s quiet, 30-40 s on a busy machine
 
 
 @pytest.fixture(scope="session")
@@ -146,20 +150,25 @@ def _enu_vec(e):
 def native_run(tables, events, k_last, skip_apply=()):
     """The node's stepping (ros2_node.node.ShipMotionNode.tick) with a native ShipSimulation: every grid point up
     to k_last, the inputs announced on ~/events applied at their tick. Returns {k: ENU state vector (13,)} and the
-    wave elevations. skip_apply: input names to ignore (counterfactual runs)."""
+    wave elevations and the IMU outputs (hydro.simulation.ImuOutputs) per k. skip_apply: input names to ignore
+    (counterfactual runs)."""
     start = next(e for e in events if e["event"] == "start")
     rate = start["rate_hz"]
     sim = ShipSimulation.from_file(tables, dt=start["dt"], heading_deg=start["heading_deg"],
                                    beta0_deg=start["drift_deg"])
     sim.set_waves(spec_from_json(start["waves"]), ramp_s=start["ramp_s"])
     applies = {e["k"]: e for e in events if e["event"] == "apply"}
-    heading, yaw_rate = start["heading_deg"], 0.0
-    states, zeta = {}, {}
+    heading, yaw_rate, target = start["heading_deg"], 0.0, None
+    max_step = start["max_turn_rate_deg_s"] / rate            # [deg per grid interval]
+    turn = 0.0                                                  # ENU yaw rate of the mean course [rad/s]
+    states, zeta, imu = {}, {}, {}
     for j in range(k_last + 1):
         o = sim.advance_to(j / rate)
         states[j] = _enu_vec(ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q,
                                         o.r))
+        states[j][12] += turn          # the published yaw rate includes the mean-course turn
         zeta[j] = o.wave_elevation
+        imu[j] = sim.imu(turn_rate=-turn)
         ev = applies.get(j)
         if ev is not None:
             if "waves" in ev and "waves" not in skip_apply:
@@ -167,14 +176,22 @@ def native_run(tables, events, k_last, skip_apply=()):
             if "drift_deg" in ev and "drift" not in skip_apply:
                 sim.set_drift(ev["drift_deg"])
             if "yaw_rate" in ev and "yaw_rate" not in skip_apply:
-                yaw_rate = ev["yaw_rate"]
-            if "heading_deg" in ev:
-                heading = ev["heading_deg"]
-                sim.set_heading(heading)
-        if yaw_rate != 0.0:
-            heading = (heading - math.degrees(yaw_rate) / rate) % 360.0
+                yaw_rate, target = ev["yaw_rate"], None
+            if "heading_target_deg" in ev and "heading" not in skip_apply:
+                target, yaw_rate = ev["heading_target_deg"], 0.0
+        step = 0.0
+        if target is not None:         # towards the target the shorter way, at most max_step per interval
+            rest = (target - heading + 180.0) % 360.0 - 180.0
+            step = max(-max_step, min(max_step, rest))
+            if abs(rest) <= max_step:
+                target = None
+        elif yaw_rate != 0.0:
+            step = -math.degrees(yaw_rate) / rate
+        turn = -math.radians(step) * rate
+        if step:
+            heading = (heading + step) % 360.0
             sim.set_heading(heading)
-    return states, zeta
+    return states, zeta, imu
 
 
 # --------------------------------------------------------------------------------------------- the main scenario
@@ -189,7 +206,7 @@ def scenario(tables_path, tmp_path_factory):
     lis = Listener(61)
     out = {"mcap": mcap, "tables": tables_path}
     try:
-        lis.wait_for(lambda: len(lis.odom) > 0 and any(e["event"] == "start" for e in lis.events), 30.0,
+        lis.wait_for(lambda: len(lis.odom) > 0 and any(e["event"] == "start" for e in lis.events), STARTUP_S,
                      "the first odometry and the start event")
         lis.wait_for(lambda: lis.cmd_pub.get_subscription_count() > 0, 10.0, "the node's cmd_velocity subscription")
         t0 = time.monotonic()
@@ -206,6 +223,7 @@ def scenario(tables_path, tmp_path_factory):
         lis.send_cmd(float("nan"), 0.0)                                    # NaN
         lis.send_cmd(U * math.cos(0.3), U * math.sin(0.3))                 # 17 deg > the table's drift range
         lis.send_cmd(2.0 * U, 0.0)                                         # twice the table's speed
+        lis.send_cmd(6.215, 0.0, r=1e308)     # finite, but its degrees overflow: beyond the maximum turn rate
         at(3.5)
         out["atomic"] = lis.call(SetParametersAtomically, "/ship_motion/set_parameters_atomically",
                                  [Parameter("waves.kind", value="jonswap"), Parameter("waves.hs", value=2.0),
@@ -220,9 +238,12 @@ def scenario(tables_path, tmp_path_factory):
                                     [Parameter("drift_deg", value=45.0)]).results[0]
         at(5.0)
         lis.send_cmd(U * math.cos(b), U * math.sin(b), r=0.02)             # turning to port at 0.02 rad/s
-        out["n_cmd_sent"] = 6
-        at(10.5)
-        out["window"] = (t0 + 0.5, t0 + 10.5)
+        out["n_cmd_sent"] = 7
+        at(8.0)
+        out["heading"] = lis.call(SetParameters, "/ship_motion/set_parameters",       # turn at 3 deg/s (default)
+                                  [Parameter("heading_deg", value=20.0)]).results[0]
+        at(11.5)
+        out["window"] = (t0 + 0.5, t0 + 11.5)
         out["rc"] = _stop(proc)
         lis.wait_for(lambda: any(e["event"] == "stop" for e in lis.events), 5.0, "the stop event")
     finally:
@@ -261,33 +282,63 @@ def test_pose_matches_the_native_model_with_the_same_inputs(scenario):
     rate = start["rate_hz"]
     rx = {round((_stamp_ns(m.header) - start["stamp_ns"]) * rate * 1e-9): m for _, m in scenario["odom"]}
     k_last = max(rx)
-    states, _ = native_run(scenario["tables"], events, k_last)
+    states, _, imu = native_run(scenario["tables"], events, k_last)
     err = max(np.abs(_enu_of(m) - states[k]).max() for k, m in rx.items())
     assert err <= TOL, err
     print(f"native match: max |difference| {err:.3g} over {len(rx)} messages")
     applied = [e for e in events if e["event"] == "apply"]
-    assert [sorted(k for k in e if k in ("drift_deg", "waves", "yaw_rate")) for e in applied] == \
-        [["drift_deg", "yaw_rate"], ["waves"], ["drift_deg", "yaw_rate"]]
+    assert [sorted(k for k in e if k in ("drift_deg", "waves", "yaw_rate", "heading_target_deg")) for e in applied] \
+        == [["drift_deg", "yaw_rate"], ["waves"], ["drift_deg", "yaw_rate"], ["heading_target_deg"]]
     assert applied[0]["drift_deg"] == pytest.approx(4.0)
 
+    # the IMU in the log: the native model's ImuOutputs at the same k (specific force from the model's
+    # accelerations, gravity included), in the body frame
+    t_of = {m.publish_time: m.decoded for m in scenario["log"].of("/ship_motion/imu")}
+    ierr = 0.0
+    for k, m in rx.items():
+        d = t_of[_stamp_ns(m.header)]
+        assert d.header.frame_id == "base_link"
+        got = [d.orientation.x, d.orientation.y, d.orientation.z, d.orientation.w, d.angular_velocity.x,
+               d.angular_velocity.y, d.angular_velocity.z, d.linear_acceleration.x, d.linear_acceleration.y,
+               d.linear_acceleration.z]
+        ref = [*imu[k].orientation, *imu[k].angular_velocity, *imu[k].linear_acceleration]
+        ierr = max(ierr, np.abs(np.array(got) - ref).max())
+        assert got[6] == m.twist.twist.angular.z         # one yaw rate for odometry and IMU
+    assert ierr <= TOL, ierr
+    g = 9.80665
+    fz = [d.linear_acceleration.z for d in t_of.values()]
+    assert min(fz) > 0.9 * g and abs(np.mean(fz) - g) < 0.02 * g   # specific force: +g up, on average
+
     # the inputs changed the motion, as the native model predicts: without them it differs far beyond TOL
-    k_drift, k_waves, k_turn = (e["k"] for e in applied)
+    k_drift, k_waves, k_turn, k_heading = (e["k"] for e in applied)
     ks = [k for k in rx if k_drift < k <= k_waves]
-    no_drift, _ = native_run(scenario["tables"], events, k_last, skip_apply=("drift", "yaw_rate"))
+    no_drift, _, _ = native_run(scenario["tables"], events, k_last, skip_apply=("drift", "yaw_rate"))
     # positive v (FLU, to port) at heading north: the ship's course drifts west (ENU -x), twist.linear.y > 0
     dx = _enu_of(rx[ks[-1]])[0] - no_drift[ks[-1]][0]
     assert dx < -0.3 * (ks[-1] - k_drift) / rate, dx
     vy = np.mean([_enu_of(rx[k])[8] - no_drift[k][8] for k in ks])
     assert vy == pytest.approx(start["speed"] * math.radians(4.0), rel=0.05)
-    no_waves, _ = native_run(scenario["tables"], events, k_last, skip_apply=("waves",))
+    no_waves, _, _ = native_run(scenario["tables"], events, k_last, skip_apply=("waves",))
     dz = max(abs(_enu_of(m)[2] - no_waves[k][2]) for k, m in rx.items() if k > k_waves)
     assert dz > 1e3 * TOL
-    # the turn: ENU yaw rate 0.02 rad/s turns the heading to port, i.e. the ENU yaw increases
-    ks = sorted(k for k in rx if k > k_turn + 10)
-    yaw = [math.atan2(2 * (q[6] * q[5] + q[3] * q[4]), 1 - 2 * (q[4] ** 2 + q[5] ** 2))
-           for q in (_enu_of(rx[k]) for k in ks)]
-    slope = np.polyfit(np.array(ks) / rate, np.unwrap(yaw), 1)[0]
-    assert slope == pytest.approx(0.02, abs=0.005)
+    # the turn: ENU yaw rate 0.02 rad/s turns the heading to port, i.e. the ENU yaw increases; then heading_deg 20
+    # (from about 356.6 deg: to starboard, the shorter way) at the maximum turn rate, 3 deg/s
+    def yaw_of(ks):
+        return np.unwrap([math.atan2(2 * (q[6] * q[5] + q[3] * q[4]), 1 - 2 * (q[4] ** 2 + q[5] ** 2))
+                          for q in (_enu_of(rx[k]) for k in ks)])
+
+    for lo, hi, expected in ((k_turn + 10, k_heading, 0.02), (k_heading + 10, k_last, -math.radians(3.0))):
+        ks = sorted(k for k in rx if lo < k <= hi)
+        yaw, wz = yaw_of(ks), np.array([_enu_of(rx[k])[12] for k in ks])
+        slope = np.polyfit(np.array(ks) / rate, yaw, 1)[0]
+        assert slope == pytest.approx(expected, rel=0.05)
+        # heading and yaw rate consistent: the published angular z integrates to the published yaw change
+        # (trapezoid over the received messages; a lost message would widen one interval)
+        integral = np.trapezoid(wz, np.array(ks) / rate)
+        assert integral == pytest.approx(yaw[-1] - yaw[0], abs=2e-3), (integral, yaw[-1] - yaw[0])
+        assert np.mean(wz) == pytest.approx(expected, rel=0.05)
+        print(f"yaw rate {expected:+.4f} rad/s: slope {slope:+.5f}, integral of angular z {integral:+.5f} rad vs "
+              f"yaw change {yaw[-1] - yaw[0]:+.5f} rad")
 
 
 def test_invalid_inputs_are_rejected_and_the_last_good_state_kept(scenario):
@@ -296,15 +347,20 @@ def test_invalid_inputs_are_rejected_and_the_last_good_state_kept(scenario):
         assert not scenario[key].successful and scenario[key].reason, key
     assert "peak period 30" in scenario["bad_tp"].reason
     assert "tsunami" in scenario["bad_kind"].reason
+    assert scenario["heading"].successful
     rejected = [e for e in scenario["events"] if e["event"] == "rejected_input"]
-    assert len(rejected) == 4
+    assert len(rejected) == 5
     assert any("frame_id" in e["reason"] for e in rejected) and any("non-finite" in e["reason"] for e in rejected)
+    assert any("max_turn_rate_deg_s" in e["reason"] for e in rejected)    # angular.z = 1e308
+    stop = next(e for e in scenario["events"] if e["event"] == "stop")
+    assert stop["failed_callbacks"] == 0 and not any(e["event"] == "error" for e in scenario["events"])
+    assert "Traceback" not in scenario["stderr"]
     assert any("drift angle" in e["reason"] for e in rejected) and any("speed" in e["reason"] for e in rejected)
     assert "cmd_velocity ignored" in scenario["stderr"] and "rejected waves.tp" in scenario["stderr"]
     # the model never saw them: the exact native match of test_pose_matches... applies only the announced inputs;
     # here: the waves and drift in force at the end are the good ones
     applied = [e for e in scenario["events"] if e["event"] == "apply"]
-    assert applied[1]["waves"]["tp"] == 9.0 and applied[-1]["drift_deg"] == pytest.approx(4.0)
+    assert applied[1]["waves"]["tp"] == 9.0 and applied[2]["drift_deg"] == pytest.approx(4.0)
 
 
 def test_mcap_after_sigterm_holds_what_was_published(scenario):
@@ -328,8 +384,35 @@ def test_mcap_after_sigterm_holds_what_was_published(scenario):
                         v.angular.y, v.angular.z])
         assert np.array_equal(got, _enu_of(m))
         assert d.child_frame_id == m.child_frame_id and d.header.frame_id == m.header.frame_id
-    # log times of the outputs are their stamps
-    assert all(m.log_time == _stamp_ns(m.decoded.header) for m in log.of("/ship_motion/odom"))
+    # publish times of the outputs are their stamps; log times the node's clock when written (not before)
+    assert all(m.publish_time == _stamp_ns(m.decoded.header) <= m.log_time for m in log.of("/ship_motion/odom"))
+    # one clock for every record: log_time non-decreasing over all messages in file order (it was not: events and
+    # inputs carried their receipt time, outputs their earlier stamps), and nothing had to be clamped
+    with open(scenario["mcap"], "rb") as f:
+        times = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
+    assert len(times) == sum(log.counts.values())
+    steps = np.diff(times)
+    assert np.all(steps >= 0), f"{np.sum(steps < 0)} steps back, largest {-steps.min() * 1e-6:.2f} ms"
+    assert stop["log_time_clamped"] == 0
+    # /tf (logged only, tf2_msgs not installed): odom -> base_link, the odometry pose
+    tf = {m.publish_time: m.decoded.transforms[0] for m in log.of("/tf")}
+    assert log.topics["/tf"] == "tf2_msgs/msg/TFMessage" and len(tf) == log.counts["/ship_motion/odom"]
+    for s_ns, d in logged.items():
+        t = tf[s_ns]
+        assert (t.header.frame_id, t.child_frame_id) == ("odom", "base_link")
+        assert (t.transform.translation.x, t.transform.rotation.z) == (d.pose.pose.position.x,
+                                                                       d.pose.pose.orientation.z)
+    # the whole real-time log reads with rosbags too
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([Path(scenario["mcap"])]) as r:
+        n = {}
+        for c, _, raw in r.messages():
+            r.deserialize(raw, c.msgtype)
+            n[c.topic] = n.get(c.topic, 0) + 1
+    assert n == {k: v for k, v in log.counts.items() if v}
 
 
 def test_replay_reproduces_the_timing(scenario, tmp_path):
@@ -349,7 +432,7 @@ def test_replay_reproduces_the_timing(scenario, tmp_path):
     finally:
         lis.close()
     assert len(lis.odom) == len(odom)
-    assert [_stamp_ns(m.header) for _, m in lis.odom] == [m.log_time for m in odom]
+    assert [_stamp_ns(m.header) for _, m in lis.odom] == [m.publish_time for m in odom]
     recv = np.array([t for t, _ in lis.odom])
     logt = np.array([m.log_time for m in odom]) * 1e-9
     span_ratio = (recv[-1] - recv[0]) / ((logt[-1] - logt[0]) / 2.0)
@@ -366,7 +449,7 @@ def test_sigkilled_log_keeps_all_but_the_last_second(tables_path, tmp_path):
                             tmp_path=tmp_path)
     lis = Listener(62, topics=("odom",))
     try:
-        lis.wait_for(lambda: len(lis.odom) > 0, 30.0, "the first odometry")
+        lis.wait_for(lambda: len(lis.odom) > 0, STARTUP_S, "the first odometry")
         lis.wait_for(lambda: len(lis.odom) > 3 * RATE, 10.0, "3 s of odometry")
         proc.kill()
         proc.wait(timeout=5)
@@ -388,6 +471,26 @@ def test_sigkilled_log_keeps_all_but_the_last_second(tables_path, tmp_path):
         d = logged[_stamp_ns(m.header)]
         assert d.pose.pose.position.x == m.pose.pose.position.x and d.pose.pose.position.z == m.pose.pose.position.z
     print(f"SIGKILL: {len(logged)} odometry messages in the log, last {lost:.3f} s before the last received one")
+    # ship-motion-recover: a complete file the standard indexed reader and rosbags read, the same messages
+    out = str(tmp_path / "recovered.mcap")
+    p = subprocess.run([sys.executable, "-m", "ros2_node.mcap_log", mcap, out], env=_env(62), capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 0 and "input truncated" in p.stderr, p.stderr
+    with open(out, "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert r.get_summary().statistics.message_count == len(log.messages)
+        rec = [(ch.topic, m.log_time, d) for _, ch, m, d in r.iter_decoded_messages()]
+    assert [(t, lt) for t, lt, _ in rec] == [(m.topic, m.log_time) for m in log.messages]
+    odom_rec = [d for t, _, d in rec if t == "/ship_motion/odom"]
+    assert [d.pose.pose.position.x for d in odom_rec] == [m.decoded.pose.pose.position.x
+                                                          for m in log.of("/ship_motion/odom")]
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([Path(out)]) as rb:
+        rb_odom = [rb.deserialize(raw, c.msgtype) for c, _, raw in rb.messages() if c.topic == "/ship_motion/odom"]
+    assert [d.pose.pose.position.x for d in rb_odom] == [d.pose.pose.position.x for d in odom_rec]
 
 
 def test_run_demo_in_process_and_read_back(tables_path, tmp_path):
@@ -414,12 +517,40 @@ def test_run_demo_in_process_and_read_back(tables_path, tmp_path):
     (["-p", "tables:=/nonexistent/t.npz"], "No such file"),
     (["-p", "tables:=TABLE", "-p", "rate_hz:=50"], "float literal"),
     (["-p", "tables:=TABLE", "-p", "waves.kind:=regular", "-p", "waves.period:=60.0"], "wave period"),
+    (["-p", "tables:=TABLE", "-p", "waves.hz:=2.0"], "unknown parameter(s) 'waves.hz' (did you mean 'waves.hs'?)"),
+    (["-p", "tables:=TABLE", "-p", "mcap_path:=EXISTING"], "exists"),
+    (["-p", "tables:=TABLE", "-p", "mcap_path:=TABLE"], "is the tables file"),
+    (["-p", "tables:=FIFO"], "not a regular file"),
+    (["-p", "tables:=/dev/zero"], "not a regular file"),
 ])
 def test_node_start_errors_exit_nonzero_with_a_message(tables_path, tmp_path, args, message):
-    args = [a.replace("TABLE", tables_path) for a in args]
-    p = subprocess.run([NODE, "--ros-args", *args, "-p", f"mcap_path:={tmp_path / 'x.mcap'}"], env=_env(65),
-                       capture_output=True, text=True, timeout=60)
+    existing = tmp_path / "existing.mcap"
+    existing.write_bytes(b"an earlier run's log")
+    os.mkfifo(tmp_path / "fifo.npz")
+    table_bytes = open(tables_path, "rb").read()
+    subs = {"TABLE": tables_path, "EXISTING": str(existing), "FIFO": str(tmp_path / "fifo.npz")}
+    for k, v in subs.items():
+        args = [a.replace(k, v) for a in args]
+    mcap = [] if any(a.startswith("mcap_path:=") for a in args) else ["-p", f"mcap_path:={tmp_path / 'x.mcap'}"]
+    p = subprocess.run([NODE, "--ros-args", *args, *mcap], env=_env(65), capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and message in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert existing.read_bytes() == b"an earlier run's log" and open(tables_path, "rb").read() == table_bytes
+
+
+def test_help_lists_every_parameter_without_starting_ros(tmp_path):
+    from ros2_node.node import PARAMETERS
+
+    for flag in ("--help", "-h"):
+        t0 = time.monotonic()
+        p = subprocess.run([NODE, flag], env=_env(65), capture_output=True, text=True, timeout=60, cwd=tmp_path)
+        assert p.returncode == 0 and p.stderr == "", p.stderr
+        lines = p.stdout.splitlines()
+        for name, default, _, _, meaning in PARAMETERS:
+            row = next(line for line in lines if line.split()[:1] == [name])
+            assert meaning[:30] in row and {str: "string", float: "double", int: "integer",
+                                            bool: "bool"}[type(default)] in row
+        assert "[INFO]" not in p.stdout and not (tmp_path / "runs").exists()   # no node, no log
+        print(f"{flag}: {len(lines)} lines in {time.monotonic() - t0:.1f} s")
 
 
 def test_replay_errors_exit_nonzero_with_a_message(tmp_path):
@@ -439,7 +570,7 @@ def test_use_sim_time_stamps_follow_the_clock_topic(tables_path, tmp_path):
     lis = Listener(66, topics=("odom",))
     clock = lis.node.create_publisher(ClockMsg, "/clock", 10)
     try:
-        t_sim, t_end, first = 1000.0, time.monotonic() + 40.0, None
+        t_sim, t_end, first = 1000.0, time.monotonic() + STARTUP_S, None
         while time.monotonic() < t_end:
             t_sim += 0.02
             clock.publish(ClockMsg(clock=rclpy.time.Time(nanoseconds=round(t_sim * 1e9)).to_msg()))
@@ -462,3 +593,52 @@ def test_use_sim_time_stamps_follow_the_clock_topic(tables_path, tmp_path):
     steps = np.diff(stamps) * RATE  # on the grid: whole periods (a period is skipped if /clock jumps past it)
     assert np.allclose(steps, np.round(steps), atol=1e-4) and np.all(steps >= 1 - 1e-4)
     assert np.mean(np.round(steps) == 1) > 0.9
+
+
+def test_a_failing_callback_is_logged_and_the_node_keeps_its_last_good_state(tables_path, tmp_path):
+    """In process (faster than real time): the tick, the parameter validation and the cmd_velocity decoding made
+    to raise; nothing escapes into the executor, the failures are logged as events, the run then completes."""
+    from ros2_node.node import ShipMotionNode
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=73)
+    mcap = str(tmp_path / "guard.mcap")
+    try:
+        node = ShipMotionNode(context=ctx, parameter_overrides=[
+            Parameter("tables", value=tables_path), Parameter("mcap_path", value=mcap),
+            Parameter("faster_than_real_time", value=True), Parameter("duration", value=2.0),
+            Parameter("rate_hz", value=20.0)])
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        real = node.sim.advance_to
+
+        def broken(t):
+            raise RuntimeError("injected failure")
+
+        node.sim.advance_to = broken
+        for _ in range(3):
+            executor.spin_once(timeout_sec=0.5)
+        assert node._failures >= 1 and node._k == -1 and not node.finished
+        node.sim.advance_to = real
+        real_check = node.sim.check_waves
+        node.sim.check_waves = broken
+        res = node.set_parameters([Parameter("waves.hs", value=2.0)])[0]
+        assert not res.successful and "internal error" in res.reason
+        assert node.get_parameter("waves.hs").value == 3.0 and node.waves is None    # unchanged
+        node.sim.check_waves = real_check
+        node.cmd_sub.callback(b"\x00\x01 not CDR")                                   # undecodable
+        t_end = time.monotonic() + 60.0
+        while not node.finished and time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.1)
+        assert node.finished and node._k == 40
+        node.destroy_node()
+        executor.shutdown(timeout_sec=0.1)
+    finally:
+        rclpy.shutdown(context=ctx)
+    log = read_log(mcap)
+    events = [json.loads(m.decoded.data) for m in log.of("/ship_motion/events")]
+    errors = [e for e in events if e["event"] == "error"]
+    assert len(errors) >= 2 and any("injected failure" in e["reason"] for e in errors)
+    assert any(e["event"] == "rejected_input" and "undecodable" in e["reason"] for e in events)
+    assert events[-1]["event"] == "stop" and events[-1]["failed_callbacks"] == len(errors)
+    assert log.counts["/ship_motion/odom"] == 41
