@@ -306,16 +306,17 @@ class ShipSimulation:
     def outputs(self) -> ModelOutputs:
         return self.model.outputs()
 
-    def imu(self, turn_rate: float = 0.0) -> ImuOutputs:
+    def imu(self, turn_rate: float = 0.0, outputs: ModelOutputs | None = None) -> ImuOutputs:
         """The inertial sensor's outputs now (ImuOutputs; docs/theory/imu.md). turn_rate: the rate psi0_dot [rad/s,
         NED sense: positive = turning to starboard] at which the caller turns the mean course by set_heading; it adds
         to the yaw rate and its kinematics to the acceleration (centripetal U psi0_dot, the turning of the drift and
         the sway). With the course frame x along psi0, y starboard, z down, the reference point accelerates by
             a_c = (-psi0_dot (V0 + 2 eta2_dot), eta2_ddot + psi0_dot U - psi0_dot^2 eta2, eta3_ddot),
-        eta2, eta3 the wave-induced sway and heave, V0 = -U beta0; a_ned = Rz(psi0) a_c, f = R^T (a_ned - g)."""
+        eta2, eta3 the wave-induced sway and heave, V0 = -U beta0; a_ned = Rz(psi0) a_c, f = R^T (a_ned - g).
+        outputs: this instant's outputs() if the caller has them (saves recomputing them)."""
         rc = _finite("turn rate", turn_rate)
         m = self.model
-        o = m.outputs()
+        o = m.outputs() if outputs is None else outputs
         q, qd, qdd = m.state[0:5], m.state[5:10], m.accelerations()
         V0 = -m.U * m.beta0
         ax, ay = -rc * (V0 + 2.0 * qd[0]), qdd[0] + rc * m.U - rc * rc * q[0]

@@ -514,7 +514,7 @@ class ShipMotionNode(Node):
 
     def _publish(self, o, stamp_ns: int):
         e = ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
-        imu = self.sim.imu(turn_rate=-self.turn_rate)   # the model's NED turn sense
+        imu = self.sim.imu(turn_rate=-self.turn_rate, outputs=o)   # the model's NED turn sense
         st = _stamp(stamp_ns)
         if self.clock_pub is not None:
             self._send(self.clock_pub, ClockMsg(clock=st), stamp_ns)
