@@ -154,8 +154,8 @@ def read_log(path: str, topics=None, decode: bool = True) -> LogContents:
     """Read an MCAP log sequentially (works for complete files and for files cut short by a crash; the
     messages of a partly written last chunk are lost). decode: also decode every message with mcap_ros2's
     DecoderFactory (m.decoded; a message whose bytes do not decode - a malformed input the node logged as
-    received - keeps decoded None and says why in m.decode_error). topics: keep only these. Raises LogError for a missing file or one that is not
-    MCAP."""
+    received - keeps decoded None and says why in m.decode_error). topics: keep only these. Raises LogError for
+    a missing file or one that is not MCAP."""
     from mcap_ros2.decoder import DecoderFactory
 
     if not os.path.isfile(path):

@@ -3,9 +3,11 @@
     ship-motion-node --ros-args -p tables:=out/s175_fn015.npz -p rate_hz:=50.0 -p waves.kind:=jonswap
 
 Topics, frames, parameters and the MCAP log: ros2_node/README.md. In short: every tick k of the publishing grid
-(model time t_k = k / rate_hz, stamp = start stamp + t_k) the model is advanced to t_k and the pose, twist and
-wave elevation AT t_k are published; inputs received since the previous tick (cmd_velocity, parameters) are applied
-after that tick's publication, i.e. from model time t_k on, and announced on ~/events with their k.
+(model time t_k = k / rate_hz, stamp = start stamp + t_k) the model is advanced to t_k and the pose, twist, IMU
+(ShipSimulation.imu: specific force incl. gravity, FLU), wave elevation and the odom -> base_link transform AT t_k
+are published (the transform to the MCAP log only, unless tf2_msgs is importable); inputs received since the
+previous tick (cmd_velocity, parameters) are applied after that tick's publication, i.e. from model time t_k on,
+and announced on ~/events with their k. Every callback is guarded: a failure is logged, the state kept.
 """
 
 from __future__ import annotations
@@ -172,9 +174,10 @@ def _stamp(ns: int) -> Time:
 
 
 class ShipMotionNode(Node):
-    """Publishes ~/odom (nav_msgs/Odometry), ~/pose (geometry_msgs/PoseStamped), ~/wave_elevation
-    (geometry_msgs/PointStamped) and ~/events (std_msgs/String, JSON); subscribes ~/cmd_velocity
-    (geometry_msgs/TwistStamped); logs all of it to an MCAP file."""
+    """Publishes ~/odom (nav_msgs/Odometry), ~/pose (geometry_msgs/PoseStamped), ~/imu (sensor_msgs/Imu),
+    ~/wave_elevation (geometry_msgs/PointStamped) and ~/events (std_msgs/String, JSON), /tf (tf2_msgs/TFMessage)
+    where that type is importable; subscribes ~/cmd_velocity (geometry_msgs/TwistStamped); logs all of it, /tf
+    included, to an MCAP file."""
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
