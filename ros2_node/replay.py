@@ -28,6 +28,15 @@ def _events_qos():
     return QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+MIN_RATE, MAX_RATE = 1e-3, 1e3   # playback speed factors accepted (1e-3: a 1 s log takes 17 min)
+MAX_WAIT_S = 3600.0
+
+
+def _check_rate(rate, error):
+    if not (isinstance(rate, (int, float)) and MIN_RATE <= rate <= MAX_RATE):   # also NaN, inf
+        raise error(f"rate {rate!r} must lie in [{MIN_RATE:g}, {MAX_RATE:g}] (a playback speed factor)")
+
+
 def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0, node=None,
            log: LogContents | None = None, localhost_only: bool = True) -> dict:
     """Republish the messages of an MCAP log with their original spacing divided by rate.
@@ -40,8 +49,7 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
     and the replayed span [s] and the largest lateness of a publication [s]."""
     import rclpy
 
-    if not rate > 0:
-        raise ValueError(f"rate {rate} must be > 0")
+    _check_rate(rate, ValueError)
     contents = log if log is not None else read_log(path, topics=topics, decode=False)
     msgs = contents.messages if topics is None else [m for m in contents.messages if m.topic in set(topics)]
     missing = [] if topics is None else sorted(set(topics) - set(contents.topics))
@@ -64,14 +72,17 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
         node = rclpy.create_node("ship_motion_replay")
         own_node = True
     try:
-        pubs = {}
+        pubs, skipped = {}, []
         for topic, tname in contents.topics.items():
             if topics is not None and topic not in topics:
                 continue
             try:
                 cls = message_class(tname)
             except ImportError as exc:
-                raise LogError(f"topic {topic}: {exc}") from None
+                if topics is not None:      # asked for by name: an error
+                    raise LogError(f"topic {topic}: {exc}") from None
+                skipped.append(topic)       # all topics: replay the others (/tf without tf2_msgs)
+                continue
             # events as the node (transient local); deep histories: a slow subscriber must not lose replayed data
             qos = _events_qos() if topic.endswith("/events") else 1000
             pubs[topic] = node.create_publisher(cls, topic, qos)
@@ -82,6 +93,7 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
             if any(p.get_subscription_count() for p in pubs.values()):
                 time.sleep(0.5)  # the subscriber's side of the match completes a little later
         counts = {t: 0 for t in pubs}
+        msgs = [m for m in msgs if m.topic in pubs]
         late = 0.0
         if msgs:
             t_log0 = msgs[0].log_time
@@ -107,7 +119,7 @@ def replay(path: str, rate: float = 1.0, topics=None, wait_subscribers: float = 
             replayed = 0.0
         span = (msgs[-1].log_time - msgs[0].log_time) * 1e-9 if msgs else 0.0
         return {"counts": counts, "messages": sum(counts.values()), "log_span_s": span, "replay_span_s": replayed,
-                "rate": rate, "max_late_s": late, "truncated_log": contents.truncated}
+                "rate": rate, "max_late_s": late, "truncated_log": contents.truncated, "skipped_topics": skipped}
     finally:
         if own_node:
             node.destroy_node()
@@ -123,14 +135,17 @@ def main(argv=None) -> int:
     raw = list(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(prog="ship-motion-replay", description=__doc__.split("\n\n")[0])
     ap.add_argument("log", help="MCAP file written by ship-motion-node (or any ROS 2 MCAP)")
-    ap.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1.0 = original timing)")
+    ap.add_argument("--rate", type=float, default=1.0,
+                    help=f"playback speed factor in [{MIN_RATE:g}, {MAX_RATE:g}] (default 1.0 = original timing)")
     ap.add_argument("--topics", nargs="+", default=None, help="replay only these topics")
     ap.add_argument("--wait-subscribers", type=float, default=3.0, metavar="S",
                     help="wait up to S seconds for a subscriber before starting (default 3)")
     ap.add_argument("--list", action="store_true", help="print the topics, types and counts and exit")
     args = ap.parse_args(remove_ros_args(["ship-motion-replay", *raw])[1:])
-    if not args.rate > 0:
-        ap.error(f"--rate {args.rate} must be > 0")
+    if not MIN_RATE <= args.rate <= MAX_RATE:   # NaN and inf too
+        ap.error(f"--rate {args.rate!r} must lie in [{MIN_RATE:g}, {MAX_RATE:g}]")
+    if not 0.0 <= args.wait_subscribers <= MAX_WAIT_S:
+        ap.error(f"--wait-subscribers {args.wait_subscribers!r} must lie in [0, {MAX_WAIT_S:g}] s")
     try:
         contents = read_log(args.log, topics=args.topics, decode=False)
     except LogError as exc:
@@ -155,6 +170,9 @@ def main(argv=None) -> int:
     finally:
         if rclpy.ok():
             rclpy.shutdown()
+    for topic in stats["skipped_topics"]:
+        print(f"ship-motion-replay: warning: {topic} not replayed: its type {contents.topics[topic]} is not "
+              f"installed", file=sys.stderr)
     print(f"replayed {stats['messages']} messages, {stats['log_span_s']:.3f} s of log in "
           f"{stats['replay_span_s']:.3f} s (rate {args.rate:g})", file=sys.stderr)
     return 0
