@@ -381,6 +381,93 @@ def _parse_waves(text, heading_deg, seed):
     return spec, ramp
 
 
+def _manoeuvre_coefficients(ship_name):
+    """The manoeuvring coefficient set a ship file names ([manoeuvring]), with its loading applied."""
+    from hydro.manoeuvring import load_coefficients, loading_from_ship
+    from hydro.ship import ShipFileError, load_ship
+
+    try:
+        ship = load_ship(ship_name)
+    except ShipFileError as exc:
+        raise CliError(str(exc)) from None
+    if not ship.manoeuvring:
+        raise CliError(f"--ship {ship_name}: the ship file names no manoeuvring model (a [manoeuvring] table with "
+                       "'coefficients' and 'loading')")
+    coeffs = load_coefficients(ship.manoeuvring["coefficients"])
+    return loading_from_ship(coeffs, ship) if ship.manoeuvring["loading"] == "ship" else coeffs
+
+
+def _manoeuvre_kind(args):
+    if (args.turning_circle is None) == (args.zigzag is None):
+        raise CliError("give one of --turning-circle DEG and --zigzag DEG/DEG")
+    if args.turning_circle is not None:
+        return "turning_circle", float(args.turning_circle), 0.0
+    rud, sep, psi = args.zigzag.partition("/")
+    try:
+        return "zigzag", float(rud), float(psi if sep else rud)
+    except ValueError:
+        raise CliError(f"--zigzag: expected RUDDER/HEADING in degrees (e.g. 10/10), got {args.zigzag!r}") from None
+
+
+def cmd_manoeuvre(args, out=None):
+    """Standard manoeuvres of the manoeuvring model (docs/theory/manoeuvring.md): a turning circle or a zig-zag,
+    in calm water (the manoeuvring model alone) or in waves (--tables and --waves: the steered ship with its
+    wave-frequency motions, docs/theory/coupling.md). Writes a CSV of the time histories, a PNG (track and time
+    histories) with --plot, and prints the manoeuvre's figures."""
+    from hydro.manoeuvring import plot_manoeuvre, turning_circle, zigzag
+    from hydro.manoeuvring.manoeuvres import COLUMNS
+
+    out = out or sys.stdout
+    kind, rudder, psi = _manoeuvre_kind(args)
+    for name, v in (("--duration", args.duration), ("--dt", args.dt), ("--rpm", args.rpm), ("--heading", args.heading)):
+        if v is not None and not math.isfinite(v):
+            raise CliError(f"{name} must be a finite number, got {v}")
+    coeffs = _manoeuvre_coefficients(args.ship)
+    duration = args.duration if args.duration is not None else (1200.0 if kind == "turning_circle" else 600.0)
+    waves = args.waves is not None and args.waves.strip() != "none"
+    if waves and not args.tables:
+        raise CliError("--waves needs --tables (the seakeeping tables of the ship, several speeds recommended)")
+    columns = list(COLUMNS)
+    if not waves and not args.tables:
+        rpm = args.rpm if args.rpm is not None else 80.0
+        if kind == "turning_circle":
+            res = turning_circle(coeffs, rudder, rpm, dt=args.dt, duration=duration, heading_deg=args.heading)
+        else:
+            res = zigzag(coeffs, rudder, psi, rpm, dt=args.dt, duration=duration, heading_deg=args.heading)
+        rows = res.to_rows()
+        sea = "calm water"
+    else:
+        from hydro.coupled import WAVE_COLUMNS, SteeredShipSimulation, steered_manoeuvre
+        from hydro.timedomain.model import InputError
+
+        spec, ramp = _parse_waves(args.waves or "none", args.heading, args.seed)
+        try:
+            sim = SteeredShipSimulation.from_file(args.tables, coefficients=coeffs, loading="source", dt=args.dt,
+                                                  heading_deg=args.heading, rpm=args.rpm)
+            sim.set_waves(spec, ramp_s=ramp)
+            sim.advance_to(max(ramp, 0.0) + 60.0)  # the sea switched on and a minute of straight run first
+            res = steered_manoeuvre(sim, kind, rudder, psi, duration)
+        except InputError as exc:
+            raise CliError(str(exc)) from None
+        rows = [r + tuple(map(float, w)) for r, w in zip(res.to_rows(), res.params["wave_rows"])]
+        columns += list(WAVE_COLUMNS)
+        sea = f"waves {args.waves}"
+        for w in sim.warnings:
+            print(f"hydro: warning: {w}", file=sys.stderr)
+    atomic_write_csv(args.out, columns, rows, full_precision=True)
+    out.write(f"wrote {args.out} ({len(rows)} rows)\n")
+    if args.plot:
+        plot_manoeuvre(res, args.plot)
+        out.write(f"wrote {args.plot}\n")
+    figs = res.figures()
+    title = (f"turning circle, rudder {rudder:g} deg" if kind == "turning_circle"
+             else f"zig-zag {rudder:g}/{psi:g}") + f", {res.rpm:g} rpm, {sea} ({coeffs.name})"
+    out.write(title + "\n")
+    for k, v in figs.items():
+        out.write(f"  {k:28s} {v:.6g}\n")
+    return 0
+
+
 def cmd_memory(args, out=None):
     """The fluid-memory fit of a table file: the infinite-frequency estimate (Ogilvie fit of A_inf, B_inf, D) and,
     per significant coupling, the order of its state-space model and its fit quality (R2 of the real and imaginary
@@ -543,6 +630,23 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--plot", metavar="FILE.png", help="plot the time series")
     sm.set_defaults(func=cmd_simulate)
 
+    mv = sub.add_parser("manoeuvre", help="turning circle or zig-zag of the manoeuvring model (calm water or waves)",
+                        description=cmd_manoeuvre.__doc__)
+    mv.add_argument("--ship", default="s175", help="built-in ship or ship file naming its manoeuvring model (default s175)")
+    mv.add_argument("--turning-circle", type=float, metavar="DEG", help="turning circle with this rudder angle [deg, + starboard]")
+    mv.add_argument("--zigzag", metavar="DEG/DEG", help="zig-zag rudder/heading change [deg], e.g. 10/10")
+    mv.add_argument("--rpm", type=float, help="shaft speed [rpm] (default 80 in calm water; with --tables the "
+                                              "straight run at the table's middle speed)")
+    mv.add_argument("--duration", type=float, help="duration [s] (default 1200 turning circle, 600 zig-zag)")
+    mv.add_argument("--dt", type=float, default=0.1, help="time step [s] (default 0.1)")
+    mv.add_argument("--heading", type=float, default=0.0, help="initial heading [deg from north]")
+    mv.add_argument("--tables", help="seakeeping table file (several Froude numbers) for a run in waves")
+    mv.add_argument("--waves", help="as hydro simulate --waves (dir relative to the initial heading); needs --tables")
+    mv.add_argument("--seed", type=int, default=1, help="random seed of the irregular sea (default 1)")
+    mv.add_argument("--out", required=True, help="CSV output file")
+    mv.add_argument("--plot", metavar="FILE.png", help="plot the track and time histories")
+    mv.set_defaults(func=cmd_manoeuvre)
+
     t = sub.add_parser("tables", help="precompute A, B, C, F, RAOs over (Fn, chi, omega) with drift",
                        description=cmd_tables.__doc__)
     _add_ship_options(t)
@@ -591,7 +695,7 @@ def main(argv=None) -> int:
         if hasattr(args, "panels") and args.panels < 4:
             raise CliError(f"--panels must be at least 4, got {args.panels}")
         return args.func(args)
-    except (CliError, GeometryError, ValueError, OSError) as exc:  # TableError is a ValueError
+    except (CliError, GeometryError, ValueError, OSError) as exc:  # TableError, CoefficientError are ValueErrors
         print(f"hydro: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

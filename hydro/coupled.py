@@ -121,17 +121,23 @@ class SteeredShipSimulation:
         self.reset()
 
     @classmethod
-    def from_file(cls, path: str, coefficients="container_son_nomoto", loading: str = "ship", r2_target=0.99999,
+    def from_file(cls, path: str, coefficients=None, loading: str | None = None, r2_target=0.99999,
                   **kwargs) -> "SteeredShipSimulation":
         """From a table file (one memory fit per table speed, cached per file content) and a manoeuvring
-        coefficient set (built-in name or TOML path, or a ManoeuvringCoefficients). loading: "ship" (mass, GM,
-        kxx, kzz of the table's ship, the hydrodynamic derivatives as given) or "source" (the set's own loading)."""
+        coefficient set: by default the one the table's ship file names ([manoeuvring]; without one the built-in
+        container_son_nomoto with the ship's loading). coefficients: a built-in name, a TOML path or a
+        ManoeuvringCoefficients; loading: "ship" (mass, GM, kxx, kzz of the table's ship, the hydrodynamic
+        derivatives as given) or "source" (the set's own loading)."""
         data = [load_model_data(path, fn_index=0, r2_target=r2_target)]
         n = data[0].tables.fn.size
         data += [load_model_data(path, fn_index=k, r2_target=r2_target) for k in range(1, n)]
+        meta = data[0].tables.metadata["ship"]
+        named = meta.get("manoeuvring") or {}
+        coefficients = coefficients if coefficients is not None else named.get("coefficients", "container_son_nomoto")
+        loading = loading if loading is not None else named.get("loading", "ship")
         coeffs = coefficients if isinstance(coefficients, ManoeuvringCoefficients) else load_coefficients(coefficients)
         if loading == "ship":
-            coeffs = loading_from_ship(coeffs, _TableShip(data[0].tables.metadata["ship"]))
+            coeffs = loading_from_ship(coeffs, _TableShip(meta))
         elif loading != "source":
             raise InputError(f"loading must be 'ship' or 'source', got {loading!r}")
         return cls(data[0].tables, [d.memory for d in data], coeffs, **kwargs)
@@ -288,3 +294,59 @@ class _TableShip:
         self.name = meta.get("name", "?")
         self.mass, self.gm, self.kxx, self.kzz = (float(meta[k]) for k in ("mass", "gm", "kxx_used", "kzz"))
         self.hull = type("Hull", (), {"draft": float(meta["draft"])})()
+
+
+# ------------------------------------------------------------------------------------------------------ manoeuvres
+#: the wave-frequency columns a steered manoeuvre adds to the manoeuvring model's (hydro.manoeuvring COLUMNS)
+WAVE_COLUMNS = ("north_m", "east_m", "heave_m", "roll_rad", "pitch_rad", "yaw_rad", "wave_elevation_m")
+
+
+def steered_manoeuvre(sim: SteeredShipSimulation, kind: str, rudder_deg: float, heading_change_deg: float = 10.0,
+                      duration: float = 1200.0):
+    """A turning circle (kind "turning_circle") or a zig-zag ("zigzag") of the steered ship from its present straight
+    run, in whatever sea it is in. The zig-zag reverses the rudder command at the end of the step in which the
+    measured heading (low-frequency + wave-frequency yaw) passes +-heading_change_deg. Returns the
+    hydro.manoeuvring result (TurningCircleResult / ZigZagResult: the figures come from the low-frequency track) with
+    the wave-frequency time histories in result.params["wave_rows"] (WAVE_COLUMNS)."""
+    from hydro.manoeuvring.manoeuvres import TurningCircleResult, ZigZagResult, _check_run
+
+    m = sim.manoeuvring
+    rpm = float(sim.command[1])
+    delta_c, _ = _check_run(m, rudder_deg, rpm, sim.dt, duration, 0.0)
+    if kind not in ("turning_circle", "zigzag"):
+        raise InputError(f"kind must be 'turning_circle' or 'zigzag', got {kind!r}")
+    if kind == "zigzag" and not (math.isfinite(heading_change_deg) and 0.0 < heading_change_deg < 90.0):
+        raise InputError(f"heading_change_deg = {heading_change_deg!r} must lie in (0, 90) deg")
+    psi0 = float(sim.state[5])
+    t0 = sim.t
+    n = int(round(duration / sim.dt))
+    t = np.empty(n + 1)
+    states = np.empty((n + 1, 10))
+    cmds = np.empty(n + 1)
+    waves = np.empty((n + 1, len(WAVE_COLUMNS)))
+    cmd = delta_c
+    sim.set_rudder(cmd)
+    switches = []
+    psi_sw = math.radians(heading_change_deg)
+
+    def record(k, o):
+        t[k], states[k], cmds[k] = o.t - t0, o.manoeuvring_state, cmd
+        waves[k] = (o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.wave_elevation)
+
+    record(0, sim.outputs())
+    for k in range(1, n + 1):
+        o = sim.advance_to(t0 + k * sim.dt)
+        record(k, o)
+        if kind == "zigzag" and math.copysign(1.0, cmd) * (o.yaw - psi0) >= psi_sw:
+            cmd = -cmd
+            sim.set_rudder(cmd)
+            switches.append(o.t - t0)
+    common = dict(t=t, states=states, rudder_command=cmds, rudder_deg=float(rudder_deg), rpm=rpm, dt=sim.dt,
+                  heading0=psi0, coefficients_name=m.coeffs.name)
+    if kind == "turning_circle":
+        res = TurningCircleResult(kind=kind, **common)
+    else:
+        res = ZigZagResult(kind=kind, params={"heading_change_deg": float(heading_change_deg)},
+                           switch_times=switches, **common)
+    res.params["wave_rows"] = waves
+    return res

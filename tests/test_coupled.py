@@ -240,3 +240,30 @@ def test_a_speed_outside_the_table_is_clamped_with_one_warning(steered):
     assert sim.state[0] > sim.speeds[-1]
     assert len(got) == 1 and "outside the table's speeds" in got[0] and sim.warnings == got
     assert np.allclose(sim.weights, [0.0, 0.0, 1.0])
+
+
+def test_manoeuvre_command_in_calm_water_and_in_waves(multi_speed_path, tmp_path, capsys):
+    from hydro.cli import main
+
+    code = main(["manoeuvre", "--turning-circle", "10", "--duration", "400", "--out", str(tmp_path / "tc.csv")])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert "tactical_diameter_m" in out and "steady_heel_deg" in out and "advance_m" in out
+    code = main(["manoeuvre", "--zigzag", "10/10", "--tables", multi_speed_path, "--waves",
+                 "jonswap:hs=3,tp=10,dir=90,n=40", "--duration", "300", "--out", str(tmp_path / "zz.csv"),
+                 "--plot", str(tmp_path / "zz.png")])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert "first_overshoot_deg" in out and (tmp_path / "zz.png").read_bytes()[:4] == b"\x89PNG"
+    header = (tmp_path / "zz.csv").read_text().splitlines()[0].split(",")
+    assert "roll_rad" in header and "wave_elevation_m" in header
+    rows = np.loadtxt(tmp_path / "zz.csv", delimiter=",", skiprows=1)
+    assert np.std(rows[:, header.index("wave_elevation_m")]) > 0.3  # the sea is there
+    for argv, needle in ((["manoeuvre", "--zigzag", "20/20", "--out", str(tmp_path / "x.csv")], "rudder limit"),
+                         (["manoeuvre", "--out", str(tmp_path / "x.csv")], "--turning-circle"),
+                         (["manoeuvre", "--zigzag", "ten", "--out", str(tmp_path / "x.csv")], "--zigzag"),
+                         (["manoeuvre", "--turning-circle", "10", "--waves", "jonswap:hs=3,tp=10,dir=90",
+                           "--out", str(tmp_path / "x.csv")], "--tables")):
+        code = main(argv)
+        _, err = capsys.readouterr()
+        assert code == 2 and needle in err, (argv, err)

@@ -395,3 +395,17 @@ def test_roll_period_gives_kxx_with_added_inertia_fraction(tmp_path):
     assert s.kxx == pytest.approx(kxx_from_roll_period(8.0, c44, s.mass, 0.2))
     ixx = s.mass * s.kxx**2
     assert 2 * math.pi * math.sqrt(1.2 * ixx / c44) == pytest.approx(8.0)
+
+
+def test_ship_file_names_its_manoeuvring_model(tmp_path):
+    s = load_ship("s175")
+    assert s.manoeuvring == {"coefficients": "container_son_nomoto", "loading": "ship"}
+    src = (DATA / "s175.toml").read_text().replace('offsets = "s175_offsets.csv"', f'offsets = "{S175_CSV}"')
+    bad = src.replace('loading = "ship"', 'loading = "trial"')
+    (tmp_path / "bad.toml").write_text(bad)
+    with pytest.raises(ShipFileError, match="loading"):
+        read_ship_file(tmp_path / "bad.toml")
+    missing = src.replace('coefficients = "container_son_nomoto"', 'coefficients = "nowhere/set.toml"')
+    (tmp_path / "missing.toml").write_text(missing)
+    with pytest.raises(ShipFileError, match="not found"):
+        read_ship_file(tmp_path / "missing.toml")

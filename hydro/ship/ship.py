@@ -62,6 +62,7 @@ class Ship:
     roll_added_inertia_fraction: float = 0.0
     source: Path | None = None
     reference: dict = field(default_factory=dict)
+    manoeuvring: dict | None = None   # the ship file's [manoeuvring] table (ShipFile.manoeuvring)
 
     @classmethod
     def from_ship_file(cls, sf: ShipFile) -> "Ship":
@@ -101,7 +102,7 @@ class Ship:
                    mass_from_displacement=from_disp, xg=sf.xg, kg=kg, gm=gm, kxx=kxx, kyy=kyy, kzz=kzz,
                    bilge_keels=sf.bilge_keels, roll_period=sf.roll_period,
                    roll_added_inertia_fraction=sf.roll_added_inertia_fraction, source=sf.path,
-                   reference=sf.reference)
+                   reference=sf.reference, manoeuvring=sf.manoeuvring)
 
     # ---------------------------------------------------------------- derived
     @property

@@ -36,7 +36,9 @@ class BilgeKeels:
 
 
 _TOP_KEYS = {"name", "description", "offsets", "lpp", "beam", "draft", "rho", "g", "loading", "bilge_keels",
-             "reference"}
+             "reference", "manoeuvring"}
+_MANOEUVRING_KEYS = {"coefficients", "loading"}
+MANOEUVRING_LOADINGS = ("ship", "source")
 _LOADING_KEYS = {"mass", "xg", "KG", "GM", "kxx", "kxx_over_beam", "roll_period", "roll_added_inertia_fraction",
                  "kyy", "kyy_over_lpp", "kzz", "kzz_over_lpp"}
 _BK_KEYS = {"width", "x_start", "x_end", "x_centre", "length"}
@@ -73,6 +75,9 @@ class ShipFile:
     bilge_keels: BilgeKeels | None
     description: str = ""
     reference: dict = field(default_factory=dict)
+    #: the manoeuvring model: {"coefficients": a built-in coefficient set's name or a TOML path (absolute, or
+    #: relative to this file), "loading": "ship" (this file's mass, GM, kxx, kzz) or "source" (the set's own)}
+    manoeuvring: dict | None = None
 
 
 def _num(tab: dict, key: str, where: str, *, required: bool = True, positive: bool = False,
@@ -218,7 +223,32 @@ def read_ship_file(path: str | os.PathLike) -> ShipFile:
                                 f"perpendiculars (+-{0.5 * lpp:g} m)")
         bk = BilgeKeels(width=width, x_start=xs, x_end=xe)
 
+    man = _manoeuvring(d.get("manoeuvring"), path, w)
     return ShipFile(path=path, name=d["name"], offsets=offsets, lpp=lpp, draft=draft, beam=beam, rho=rho, g=g,
                     mass=mass, xg=xg, kg=kg, gm=gm, kxx=kxx, kxx_over_beam=kxxb, roll_period=tphi,
                     roll_added_inertia_fraction=a44, kyy=kyy, kyy_over_lpp=kyyl, kzz=kzz, kzz_over_lpp=kzzl,
-                    bilge_keels=bk, description=desc, reference=dict(ref))
+                    bilge_keels=bk, description=desc, reference=dict(ref), manoeuvring=man)
+
+
+def _manoeuvring(t, path: Path, w: str) -> dict | None:
+    """The [manoeuvring] table: the coefficient set (a name without a path separator or suffix is a built-in set,
+    anything else a file relative to the ship file) and the loading to use."""
+    if t is None:
+        return None
+    wm = f"{w}, [manoeuvring]"
+    if not isinstance(t, dict):
+        raise ShipFileError(f"{wm}: must be a table ([manoeuvring])")
+    _check_keys(t, _MANOEUVRING_KEYS, wm)
+    coeffs = t.get("coefficients")
+    if not isinstance(coeffs, str) or not coeffs.strip():
+        raise ShipFileError(f"{wm}: key 'coefficients' must be the name of a coefficient set or a TOML file")
+    loading = t.get("loading", "ship")
+    if loading not in MANOEUVRING_LOADINGS:
+        raise ShipFileError(f"{wm}: key 'loading' must be one of {MANOEUVRING_LOADINGS}, got {loading!r}")
+    if "/" in coeffs or coeffs.endswith(".toml"):
+        p = Path(coeffs)
+        p = p if p.is_absolute() else path.parent / p
+        if not p.is_file():
+            raise ShipFileError(f"{wm}: coefficient file {str(p)!r} not found")
+        coeffs = str(p)
+    return {"coefficients": coeffs, "loading": loading}

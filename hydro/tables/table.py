@@ -171,7 +171,7 @@ def _metadata(ship, sk, roll_damping, grid):
         "ship": {"name": ship.name, "lpp": ship.lpp, "beam": ship.beam, "draft": ship.draft, "mass": ship.mass,
                  "xg": ship.xg, "kg": ship.kg, "gm": ship.gm, "kxx_used": sk.body.kxx, "kyy": ship.kyy,
                  "kzz": ship.kzz, "rho": ship.rho, "g": ship.g, "volume": hs.volume, "lcb": hs.lcb,
-                 "origin_from_midship": sk.origin},
+                 "origin_from_midship": sk.origin, "manoeuvring": ship.manoeuvring},
         "settings": {"roll_damping": roll_damping, "roll_amplitude_rad": sk.roll_amplitude,
                      "panels": list(map(int, sk.database.panel_counts)), "section_grid_n": int(grid.size),
                      "section_grid_range": [float(grid[0]), float(grid[-1])], "irregular_frequencies": "extended BC",
