@@ -258,6 +258,42 @@ class SteeredShipSimulation:
             self.t = t_next
         return self.outputs()
 
+    def run(self, duration: float, block_s: float = 1.0) -> dict:
+        """Advance `duration` s in whole steps of dt, vectorised: the mean course is handed to the seakeeping
+        models once per block of block_s seconds (held over the block, each seakeeping model advanced by its block
+        run, ShipMotionModel.run) while the manoeuvring model steps every dt with the commands held. The same as
+        advance_to step by step when block_s = dt; with longer blocks the course the waves see lags by up to a
+        block (a heading change of r block_s: 0.5 deg in a 10-deg turn of the S-175 at 1 s). Returns arrays per
+        step: t, manoeuvring_state (n, 10), motions (n, 5) and velocities (n, 5) of the wave-frequency motion, and
+        wave_elevation (n,)."""
+        duration = check_finite("duration", duration)
+        block_s = check_finite("block_s", block_s)
+        if duration <= 0 or block_s <= 0:
+            raise InputError(f"duration {duration} s and block_s {block_s} s must be > 0")
+        n = int(round(duration / self.dt))
+        per_block = max(1, int(round(block_s / self.dt)))
+        out = {"t": np.empty(n), "manoeuvring_state": np.empty((n, 10)), "motions": np.empty((n, 5)),
+               "velocities": np.empty((n, 5)), "wave_elevation": np.empty(n)}
+        done = 0
+        while done < n:
+            m = min(per_block, n - done)
+            self._apply_course()
+            res = [s.model.run(m) for s in self.wave_models]
+            sl = slice(done, done + m)
+            q = sum(w * r["motions"] for w, r in zip(self.weights, res))
+            qd = sum(w * r["velocities"] for w, r in zip(self.weights, res))
+            out["motions"][sl], out["velocities"][sl] = q, qd
+            out["wave_elevation"][sl] = res[0]["wave_elevation"]
+            for k in range(m):
+                self._step_manoeuvring(self.dt)
+                out["manoeuvring_state"][done + k] = self.state
+            self.t = float(res[0]["t"][-1])
+            out["t"][sl] = res[0]["t"]
+            for s in self.wave_models:
+                s._collapse_fade()
+            done += m
+        return out
+
     # ------------------------------------------------------------------ outputs
     def wave_frequency(self):
         """Speed-interpolated wave-frequency (sway, heave, roll, pitch, yaw) and their rates, and the wave

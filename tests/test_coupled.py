@@ -267,3 +267,19 @@ def test_manoeuvre_command_in_calm_water_and_in_waves(multi_speed_path, tmp_path
         code = main(argv)
         _, err = capsys.readouterr()
         assert code == 2 and needle in err, (argv, err)
+
+
+def test_block_run_equals_step_by_step_when_the_block_is_one_step(steered):
+    """run() hands the course over once per block; with one-step blocks it is advance_to step by step."""
+    def go(block):
+        sim = _fresh(steered)
+        sim.set_waves(RegularWaveSpec(1.0, 10.0, direction_deg=270.0), ramp_s=10.0)
+        sim.set_rudder(math.radians(10.0))
+        if block:
+            r = sim.run(60.0, block_s=sim.dt)
+            return r["manoeuvring_state"], r["motions"]
+        outs = [sim.advance_to(sim.dt * (k + 1)) for k in range(600)]
+        return np.array([o.manoeuvring_state for o in outs]), np.array([o.motions for o in outs])
+    (xa, qa), (xb, qb) = go(False), go(True)
+    assert np.allclose(xa, xb, rtol=0, atol=1e-9 * np.abs(xa).max())
+    assert np.max(np.abs(qa - qb)) <= 1e-6 * np.abs(qa).max()

@@ -1,0 +1,68 @@
+"""Speed of the steered ship (hydro/coupled.py): manoeuvring model + one seakeeping model per table speed.
+
+    .venv/bin/python bench/bench_coupled.py --tables T.npz [--duration 600] [--dt 0.05]
+
+Prints, per step and as a real-time factor: the manoeuvring model alone, the steered ship in calm water and in an
+irregular sea (JONSWAP Hs 3 m, Tp 10 s, 200 components, waves from the port beam) during a 10 deg turning circle,
+with the number of table speeds (seakeeping models stepped per step), and the machine's load average. Figures are
+printed, never asserted (goal: >= 1000x real time per step)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--tables", required=True)
+    ap.add_argument("--duration", type=float, default=600.0)
+    ap.add_argument("--dt", type=float, default=0.05)
+    ap.add_argument("--repeat", type=int, default=2)
+    args = ap.parse_args()
+    from hydro.coupled import SteeredShipSimulation
+    from hydro.manoeuvring import ManoeuvringModel
+    from hydro.timedomain.simulation import IrregularSeaSpec
+
+    print(f"load average {os.getloadavg()[0]:.2f} ({os.cpu_count()} cores)")
+    t0 = time.perf_counter()
+    sim = SteeredShipSimulation.from_file(args.tables, dt=args.dt)
+    print(f"set-up (memory fits of {sim.speeds.size} table speeds, cached per table content): "
+          f"{time.perf_counter() - t0:.1f} s")
+    n = int(round(args.duration / args.dt))
+
+    def run(waves, block=False):
+        best = math.inf
+        for _ in range(args.repeat):
+            sim.reset()
+            sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=270.0) if waves else None, ramp_s=30.0)
+            sim.set_rudder(math.radians(10.0))
+            t = time.perf_counter()
+            if block:
+                sim.run(args.duration, block_s=1.0)
+            else:
+                for k in range(1, n + 1):
+                    sim.advance_to(k * args.dt)
+            best = min(best, time.perf_counter() - t)
+        return best
+
+    m = ManoeuvringModel(sim.manoeuvring.coeffs)
+    x = sim.manoeuvring.straight_run_state(float(sim.command[1]))
+    t = time.perf_counter()
+    for _ in range(n):
+        x = m.step(x, (math.radians(10.0), float(sim.command[1])), args.dt)
+    tm = time.perf_counter() - t
+    print(f"manoeuvring model alone: {1e6 * tm / n:8.1f} us/step, {args.duration / tm:8.0f}x real time")
+    for label, waves in (("steered ship, calm water", False), ("steered ship, irregular sea", True)):
+        w = run(waves)
+        print(f"{label} ({sim.speeds.size} seakeeping models), per step: {1e6 * w / n:8.1f} us/step, "
+              f"{args.duration / w:8.0f}x real time (goal >= 1000x)")
+        w = run(waves, block=True)
+        print(f"{label} ({sim.speeds.size} seakeeping models), run() 1-s blocks: {1e6 * w / n:8.1f} us/step, "
+              f"{args.duration / w:8.0f}x real time")
+
+
+if __name__ == "__main__":
+    main()
