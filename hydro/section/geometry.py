@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hydro import limits
+
 __all__ = [
     "GeometryError",
     "SectionContour",
@@ -34,27 +36,110 @@ class GeometryError(ValueError):
 _TOL = 1e-9
 
 
-def _segments_intersect(p: np.ndarray) -> bool:
-    """True if any two non-adjacent segments of the polyline p (n x 2) cross or touch (vectorised)."""
-    a = p[:-1]
-    b = p[1:]
+#: a contour part (or the whole section) narrower than this fraction of the draft is refused: a spike or slit the
+#: panel method cannot resolve (its panels would face each other at a distance far below their length)
+WIDTH_FLOOR = 1e-3
+#: the arc length between two points of a thin part is at least this many times their distance (a smooth curve
+#: sampled finely has a ratio near 1; near a wedge tip of half-angle alpha it is 1/sin(alpha): 100 is alpha < 0.57
+#: deg, sharper than any hull end; a spike or slit of width w and length h has 2h/w)
+_THIN_ARC_RATIO = 100.0
+
+
+def _candidate_pairs(p: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j), j >= i + 2, of segments of the polyline p (n x 2) that come within ~cell/2 of each other:
+    every segment is sampled at spacing <= cell/2 and binned on a square grid of size `cell`; a segment meets the
+    segments sampled in its own and the 8 neighbouring cells. Work and memory grow with the number of samples and
+    the segments per cell, not with n^2 (hence no O(n^2) pair list for a long contour)."""
+    a, b = p[:-1], p[1:]
     n = len(a)
-    if n < 3:
+    seg = b - a
+    ns = np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / (0.5 * cell)).astype(np.int64))
+    owner = np.repeat(np.arange(n), ns + 1)
+    start = np.r_[0, np.cumsum(ns + 1)[:-1]]
+    t = (np.arange(owner.size) - start[owner]) / ns[owner]
+    pts = a[owner] + t[:, None] * seg[owner]
+    cells = np.floor((pts - pts.min(axis=0)) / cell).astype(np.int64) + 1
+    width = int(cells[:, 1].max()) + 3
+    key = cells[:, 0] * width + cells[:, 1]
+    own = np.unique(key * n + owner)  # (cell key, segment) without repeats, sorted by cell
+    sk, sseg = own // n, own % n
+    shifts = np.array([dx * width + dz for dx in (-1, 0, 1) for dz in (-1, 0, 1)])
+    nb_key = (sk[:, None] + shifts[None, :]).ravel()
+    nb_seg = np.repeat(sseg, shifts.size)
+    lo = np.searchsorted(sk, nb_key, "left")
+    cnt = np.searchsorted(sk, nb_key, "right") - lo
+    total = int(cnt.sum())
+    if total == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    first = np.repeat(nb_seg, cnt)
+    offs = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt) + np.repeat(lo, cnt)
+    second = sseg[offs]
+    keep = second - first >= 2  # each unordered pair once per shared cell (repeats are harmless to the tests)
+    return first[keep], second[keep]
+
+
+def _orient(p1, p2, p3):
+    return (p2[:, 0] - p1[:, 0]) * (p3[:, 1] - p1[:, 1]) - (p2[:, 1] - p1[:, 1]) * (p3[:, 0] - p1[:, 0])
+
+
+def _point_segment_distance(q, a, b):
+    ab = b - a
+    t = np.clip(np.sum((q - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
+    return np.hypot(*(q - a - t[:, None] * ab).T)
+
+
+def _contour_cell(p: np.ndarray, floor: float) -> float:
+    """Grid cell of _candidate_pairs: about a segment length, and 2.5 floor (the thin-part search radius) as long as
+    that holds at most ~8 segments a cell; a contour sampled far more finely than the floor is searched for thin
+    parts up to ~3 segment lengths wide (the work stays ~linear in its points)."""
+    lengths = np.hypot(*np.diff(p, axis=0).T)
+    med = float(np.median(lengths))
+    return float(max(med, lengths.sum() / (4.0 * len(lengths)), min(2.5 * floor, 8.0 * med), 1e-300))
+
+
+def _segments_intersect(p: np.ndarray, pairs=None) -> bool:
+    """True if any two non-adjacent segments of the polyline p (n x 2) cross (candidate pairs from a spatial grid,
+    _candidate_pairs, then the orientation test, vectorised)."""
+    if len(p) < 4:
         return False
-    i, j = np.triu_indices(n, k=2)
-    ai, bi, aj, bj = a[i], b[i], a[j], b[j]
-
-    def orient(p1, p2, p3):
-        return (p2[:, 0] - p1[:, 0]) * (p3[:, 1] - p1[:, 1]) - (p2[:, 1] - p1[:, 1]) * (p3[:, 0] - p1[:, 0])
-
+    i, j = _candidate_pairs(p, _contour_cell(p, 0.0)) if pairs is None else pairs
+    if i.size == 0:
+        return False
+    a, b = p[:-1], p[1:]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    overlap = np.all((lo[i] <= hi[j]) & (lo[j] <= hi[i]), axis=1)  # bounding boxes meet
+    i, j = i[overlap], j[overlap]
     scale = np.max(np.abs(p)) + 1.0
     eps = 1e-12 * scale * scale
-    o1 = orient(ai, bi, aj)
-    o2 = orient(ai, bi, bj)
-    o3 = orient(aj, bj, ai)
-    o4 = orient(aj, bj, bi)
-    proper = (o1 * o2 < -eps) & (o3 * o4 < -eps)
-    return bool(np.any(proper))
+    o1 = _orient(a[i], b[i], a[j])
+    o2 = _orient(a[i], b[i], b[j])
+    o3 = _orient(a[j], b[j], a[i])
+    o4 = _orient(a[j], b[j], b[i])
+    return bool(np.any((o1 * o2 < -eps) & (o3 * o4 < -eps)))
+
+
+def _thin_part(p: np.ndarray, floor: float, pairs):
+    """(distance, point) of the narrowest thin part of the polyline p: two non-adjacent segments closer than
+    `floor` whose arc distance along the contour exceeds _THIN_ARC_RATIO times that distance; None if there is
+    none. pairs: _candidate_pairs of p on a cell of at least 2.5 floor."""
+    i, j = pairs
+    a, b = p[:-1], p[1:]
+    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(p, axis=0).T))]
+    # a lower bound of the distance (midpoints less the half lengths) screens the pairs cheaply
+    mid, half = 0.5 * (a + b), 0.5 * np.diff(s)
+    lower = np.maximum(np.hypot(*(mid[i] - mid[j]).T) - half[i] - half[j], 0.0)
+    near = (lower < floor) & (s[j] - s[i + 1] > _THIN_ARC_RATIO * lower)
+    i, j = i[near], j[near]
+    if i.size == 0:
+        return None
+    d = np.min(np.c_[_point_segment_distance(a[i], a[j], b[j]), _point_segment_distance(b[i], a[j], b[j]),
+                     _point_segment_distance(a[j], a[i], b[i]), _point_segment_distance(b[j], a[i], b[i])], axis=1)
+    arc = s[j] - s[i + 1]
+    thin = (d < floor) & (arc > _THIN_ARC_RATIO * d)
+    if not np.any(thin):
+        return None
+    k = int(np.flatnonzero(thin)[np.argmin(d[thin])])
+    return float(d[k]), p[i[k] + 1]
 
 
 @dataclass(frozen=True)
@@ -82,8 +167,12 @@ class SectionContour:
     name: str = "section"
 
     def __post_init__(self):
-        y = np.asarray(self.y, dtype=float).ravel()
-        z = np.asarray(self.z, dtype=float).ravel()
+        try:
+            y = np.asarray(self.y, dtype=float).ravel()
+            z = np.asarray(self.z, dtype=float).ravel()
+        except (TypeError, ValueError) as exc:
+            raise GeometryError(f"{self.name}: the points must be numbers ({exc})") from None
+        limits.check_contour_points(max(y.size, z.size), self.name)
         object.__setattr__(self, "y", y)
         object.__setattr__(self, "z", z)
         self._validate()
@@ -146,13 +235,26 @@ class SectionContour:
         object.__setattr__(self, "y", y)
         object.__setattr__(self, "z", z)
         full_y, full_z = _full_polyline(y, z, self.symmetric)
-        if _segments_intersect(np.c_[full_y, full_z]):
+        poly = np.c_[full_y, full_z]
+        draft = float(np.max(full_z))
+        floor = WIDTH_FLOOR * draft
+        cell = _contour_cell(poly, floor)
+        pairs = _candidate_pairs(poly, cell)
+        if _segments_intersect(poly, pairs):
             self._fail("the contour intersects itself")
         # the body must lie on the inner side of the oriented contour (area > 0 with our orientation)
         # node order starboard-waterline -> keel -> port-waterline, closed by the lid from port to starboard.
         area = 0.5 * np.sum(full_y[:-1] * full_z[1:] - full_y[1:] * full_z[:-1]) + 0.5 * (full_y[-1] * full_z[0] - full_y[0] * full_z[-1])
         if area <= 0:
             self._fail("the contour has no submerged area or is wound the wrong way")
+        if area < WIDTH_FLOOR * draft**2:
+            self._fail(f"the submerged area {area:.3g} m^2 is below {WIDTH_FLOOR:g} x draft^2 ({WIDTH_FLOOR * draft**2:.3g} "
+                       f"m^2, draft {draft:g} m): the section is too thin for the panel method")
+        thin = _thin_part(poly, min(floor, cell / 2.5), pairs)
+        if thin is not None:
+            d, (py, pz) = thin
+            self._fail(f"a part of the contour near y={py:g}, z={pz:g} is only {d:.3g} m wide, below {WIDTH_FLOOR:g} x "
+                       f"the draft ({floor:.3g} m): a spike or slit the panel method cannot resolve")
 
     # ------------------------------------------------------------------ properties
     def full_polyline(self) -> tuple[np.ndarray, np.ndarray]:
@@ -432,14 +534,24 @@ def read_contour_csv(path: str, symmetric: bool | None = None) -> SectionContour
     (y = 0) below the waterline, and as a full contour otherwise.
     """
     import os
+    import stat
 
-    if not os.path.isfile(path):
-        raise GeometryError(f"contour file {path!r} does not exist")
+    try:
+        st = os.stat(path)
+    except OSError:
+        raise GeometryError(f"contour file {path!r} does not exist") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise GeometryError(f"contour file {path!r} is not a regular file")
+    max_bytes = 64 * limits.MAX_CONTOUR_POINTS  # ~64 characters a line
+    if st.st_size > max_bytes:
+        raise GeometryError(f"contour file {path!r} has {st.st_size} bytes, more than the {max_bytes} of "
+                            f"{limits.MAX_CONTOUR_POINTS} points (hydro.limits.MAX_CONTOUR_POINTS)")
     try:
         with open(path, encoding="utf-8") as fh:
-            lines = [ln.strip() for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+            text = fh.read(max_bytes + 1)
     except (OSError, UnicodeDecodeError) as exc:
-        raise GeometryError(f"contour file {path!r} cannot be read: {exc}") from exc
+        raise GeometryError(f"contour file {path!r} cannot be read: {exc}") from None
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     rows = []
     for k, ln in enumerate(lines):
         parts = [p.strip() for p in ln.replace(";", ",").split(",")]

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
+from hydro import limits
 from hydro.section.geometry import Panels, SectionContour
 from hydro.section.drift_problem import DriftSectionResult, solve_drift
 from hydro.section.green import (NodeValues, node_values, panel_influence, rankine_influence, wave_influence_from_nodes)
@@ -39,6 +40,8 @@ from hydro.section.green import (NodeValues, node_values, panel_influence, ranki
 __all__ = ["SectionSolver", "SectionResult", "MODES"]
 
 MODES = ("sway", "heave", "roll")
+#: the roll axis may lie at most this many section sizes (max(draft, half-breadth)) above or below the waterline
+ROLL_CENTRE_RANGE = 100.0
 
 
 @dataclass(frozen=True)
@@ -92,9 +95,14 @@ class SectionSolver:
     def __init__(self, section, n_panels: int = 40, rho: float = 1025.0, g: float = 9.81,
                  roll_centre_z: float = 0.0, n_lid: int | None = None, gauss_order: int = 4):
         if isinstance(section, SectionContour):
+            n_panels = limits.check_panels(n_panels, option="--panels")
+        if n_lid is not None:
+            n_lid = limits.check_lid(n_lid, option="--lid")
+        if isinstance(section, SectionContour):
             panels = section.panels(n_panels)
         elif isinstance(section, Panels):
             panels = section
+            limits.check_panels(panels.n, option="panels")
         else:
             raise TypeError(f"section must be a SectionContour or Panels, got {type(section).__name__}")
         for nm, v in (("rho", rho), ("g", g)):
@@ -102,6 +110,11 @@ class SectionSolver:
                 raise ValueError(f"{nm} must be a positive number, got {v}")
         if not np.isfinite(roll_centre_z):
             raise ValueError(f"roll_centre_z must be finite, got {roll_centre_z}")
+        size = max(float(np.max(panels.z)), panels.half_breadth)
+        if abs(roll_centre_z) > ROLL_CENTRE_RANGE * size:
+            raise ValueError(f"roll_centre_z (--roll-centre-z) = {roll_centre_z:g} m lies more than "
+                             f"{ROLL_CENTRE_RANGE:g} section sizes ({ROLL_CENTRE_RANGE * size:g} m; size = max(draft, "
+                             "half-breadth)) from the waterline")
         self.panels = panels
         self.rho = float(rho)
         self.g = float(g)

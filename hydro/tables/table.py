@@ -31,7 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hydro import __version__
+from hydro import __version__, limits
+from hydro.tables.validate import TableError, check_tables, parse_table, read_table_file  # noqa: F401
 
 FORMAT = "hydro-drift-tables"
 FORMAT_VERSION = 1
@@ -44,8 +45,6 @@ _REQUIRED = {
 }
 
 
-class TableError(ValueError):
-    """A table file that is missing, corrupt or incompatible; the message names the file and the problem."""
 
 
 def _progress(done, total, what, stream="stderr"):
@@ -76,6 +75,7 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
             raise ValueError(f"tables: {name} must be a non-empty list of finite numbers")
     if np.any(omega <= 0):
         raise ValueError("tables: wave frequencies must be > 0")
+    limits.check_table_build(fns.size, chi_deg.size, omega.size, beta0_deg.size, omega_grid_n)
     g = ship.g
     fn_max = float(np.max(np.abs(fns)))
     nu_max = omega.max() ** 2 / g
@@ -192,30 +192,8 @@ def save_tables(tables: dict, path: str) -> None:
 
 
 def _validate(d: dict, path: str) -> dict:
-    missing = [k for k in list(_REQUIRED) + ["metadata"] if k not in d]
-    if missing:
-        raise TableError(f"table file {path!r}: missing arrays {missing}")
-    try:
-        meta = json.loads(str(d["metadata"]))
-    except (ValueError, TypeError) as exc:
-        raise TableError(f"table file {path!r}: metadata is not valid JSON ({exc})") from None
-    if meta.get("format") != FORMAT:
-        raise TableError(f"table file {path!r}: not a {FORMAT} file (format = {meta.get('format')!r})")
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise TableError(f"table file {path!r}: format version {meta.get('format_version')} is not supported "
-                         f"(this hydro reads version {FORMAT_VERSION})")
-    for k, nd in _REQUIRED.items():
-        a = np.asarray(d[k])
-        if a.ndim != nd:
-            raise TableError(f"table file {path!r}: array {k!r} has {a.ndim} dimensions, expected {nd}")
-        if not np.all(np.isfinite(a)):
-            raise TableError(f"table file {path!r}: array {k!r} contains NaN or inf")
-    nf, nc, no = d["fn"].size, d["chi_deg"].size, d["omega"].size
-    if d["omega_e0"].shape != (nf, nc, no) or d["xi1"].shape != (nf, nc, no, 5):
-        raise TableError(f"table file {path!r}: array shapes do not match the coordinates (fn, chi, omega)")
-    if d["xi"].shape != (nf, d["beta0_deg"].size, nc, no, 5):
-        raise TableError(f"table file {path!r}: array 'xi' does not match (fn, beta0, chi, omega)")
-    return meta
+    """The schema check of hydro.tables.validate (also run before a table is written)."""
+    return check_tables(d, path)
 
 
 @dataclass
@@ -259,19 +237,13 @@ class DriftTables:
                 a["F1"][fn_index] + t[..., 0] * a["F_tau"][fn_index])
 
 
-def load_tables(path: str) -> DriftTables:
-    """Read and validate a table file; raises TableError with a clear message for a missing/corrupt/foreign file."""
-    if not os.path.isfile(path):
-        raise TableError(f"table file {path!r} does not exist")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            d = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError) as exc:
-        raise TableError(f"table file {path!r} cannot be read as .npz: {exc}") from None
-    except Exception as exc:  # zipfile.BadZipFile and friends
-        raise TableError(f"table file {path!r} is corrupt: {exc}") from None
-    meta = _validate(d, path)
-    return DriftTables(arrays=d, metadata=meta, path=path)
+def load_tables(path: str, data: bytes | None = None) -> DriftTables:
+    """Read and validate a table file (hydro.tables.validate: a regular file of bounded size, member sizes and
+    dtypes checked before loading, then the schema and physical sanity); raises TableError naming the file, the
+    member and the rule. data: the file's bytes when the caller has read them already (read_table_file)."""
+    blob = read_table_file(path) if data is None else data
+    d, meta = parse_table(blob, os.fspath(path))
+    return DriftTables(arrays=d, metadata=meta, path=os.fspath(path))
 
 
 def export_netcdf(tables: DriftTables, path: str) -> None:  # pragma: no cover - optional dependency

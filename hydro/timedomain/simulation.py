@@ -83,20 +83,14 @@ def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) ->
     """The tables of a file and the fluid-memory fit to them, cached per (file content, fn, target): every user in
     the process shares one fit - FMU instances (each host extracts its FMU, table included, to a folder of its own),
     resets, node restarts, the CLI. Raises hydro.tables.table.TableError for a missing or malformed file."""
-    from hydro.tables.table import TableError, load_tables
+    from hydro.tables.table import load_tables, read_table_file
 
-    digest = hashlib.sha256()
-    try:
-        with open(path, "rb") as fh:
-            for block in iter(lambda: fh.read(1 << 20), b""):
-                digest.update(block)
-    except OSError as exc:
-        raise TableError(f"table file {path!r}: {exc.strerror}") from None
-    key = (digest.hexdigest(), int(fn_index), float(r2_target))
+    blob = read_table_file(path)  # a regular file of bounded size, read once (a FIFO or /dev/zero is refused)
+    key = (hashlib.sha256(blob).hexdigest(), int(fn_index), float(r2_target))
     with _CACHE_LOCK:
         data = _CACHE.get(key)
         if data is None:
-            tables = load_tables(path)
+            tables = load_tables(path, data=blob)
             if not 0 <= fn_index < tables.fn.size:
                 raise InputError(f"fn_index {fn_index} outside the table's {tables.fn.size} Froude number(s)")
             data = _ModelData(tables, MemoryModel.from_tables(tables, fn_index=fn_index, r2_target=r2_target))
