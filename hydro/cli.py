@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 
+from hydro import limits
 from hydro.section.geometry import GeometryError
 from hydro.io_utils import atomic_savefig, atomic_write_csv, write_csv
 
@@ -31,11 +32,15 @@ def parse_float_list(text: str, name: str) -> np.ndarray:
             start, stop, step = parts
             if not all(math.isfinite(v) for v in parts) or step <= 0 or stop < start:
                 raise CliError(f"{name}: range {text!r} needs finite start <= stop and step > 0")
-            n = int(math.floor((stop - start) / step + 1e-9)) + 1
-            if n > 100000:
-                raise CliError(f"{name}: range {text!r} has too many values ({n})")
-            vals = start + step * np.arange(n)
+            n = (stop - start) / step + 1e-9
+            if n >= limits.MAX_LIST_VALUES:
+                raise CliError(f"{name}: range {text!r} has {math.floor(n) + 1:.0f} values, more than the limit of "
+                               f"{limits.MAX_LIST_VALUES} per list (hydro.limits)")
+            vals = start + step * np.arange(int(math.floor(n)) + 1)
         else:
+            if text.count(",") >= limits.MAX_LIST_VALUES:
+                raise CliError(f"{name}: {text.count(',') + 1} values, more than the limit of "
+                               f"{limits.MAX_LIST_VALUES} per list (hydro.limits)")
             vals = np.array([float(p) for p in text.split(",") if p.strip() != ""])
     except ValueError:
         raise CliError(f"{name}: cannot parse {text!r} (expected 'a,b,c' or 'start:stop:step')") from None
@@ -56,6 +61,53 @@ def _positive(name):
             raise argparse.ArgumentTypeError(f"{name} must be a positive finite number, got {text!r}")
         return v
     return conv
+
+
+def _number(name, lo=None, hi=None, integer=False, lo_open=False):
+    """argparse type: a finite number (an integer with integer=True) within [lo, hi] ((lo, hi] with lo_open),
+    the message naming the option."""
+    def conv(text):
+        try:
+            v = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be {'an integer' if integer else 'a number'}, got "
+                                             f"{text!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number, got {text!r}")
+        if (lo is not None and (v < lo or (lo_open and v == lo))) or (hi is not None and v > hi):
+            rng = f"{'(' if lo_open else '['}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}]"
+            raise argparse.ArgumentTypeError(f"{name} must lie in {rng}, got {text!r}")
+        return v
+    return conv
+
+
+def check_output_paths(args):
+    """Refuse an output path (--out, --plot) that is an input of the same command (--tables, --contour, --ship or
+    the offsets file it names) or another output of it: writing it would destroy the input before or while it is
+    read."""
+    inputs = {}
+    for opt in ("tables", "contour", "ship"):
+        v = getattr(args, opt, None)
+        if isinstance(v, str) and v and os.path.exists(v):
+            inputs[os.path.realpath(v)] = f"--{opt}"
+            if opt == "ship" and os.path.isfile(v):
+                try:
+                    from hydro.ship.shipfile import read_ship_file
+
+                    inputs[os.path.realpath(read_ship_file(v).offsets)] = "the offsets file of --ship"
+                except (ValueError, OSError):
+                    pass  # reported when the ship is loaded
+    outputs = {}
+    for opt in ("out", "plot"):
+        v = getattr(args, opt, None)
+        if not (isinstance(v, str) and v):
+            continue
+        real = os.path.realpath(v)
+        if real in inputs:
+            raise CliError(f"--{opt} {v!r} is the input {inputs[real]}: refusing to overwrite an input")
+        if real in outputs:
+            raise CliError(f"--{opt} {v!r} is also {outputs[real]}: give two different output files")
+        outputs[real] = f"--{opt}"
 
 
 def _build_contour(args):
@@ -280,9 +332,15 @@ def _ship_from_args(args):
         changes.update(gm=args.gm, kg=hs.km_t - args.gm)
     if changes and changes["gm"] <= 0:
         raise CliError(f"GM = KM_T - KG = {changes['gm']:.3f} m <= 0: the ship is unstable in roll")
+    if changes and changes["kg"] <= 0:
+        raise CliError(f"--gm {args.gm:g}: KG = KM_T - GM = {changes['kg']:.3f} m <= 0 puts G below the keel")
     if args.kxx is not None:
+        if args.kxx > ship.beam:
+            raise CliError(f"--kxx {args.kxx:g} m exceeds the beam {ship.beam:g} m (typically 0.3 - 0.45 x beam)")
         changes.update(kxx=args.kxx, roll_period=None)
     if args.kyy is not None:
+        if args.kyy > 0.5 * ship.lpp:
+            raise CliError(f"--kyy {args.kyy:g} m exceeds half the length {0.5 * ship.lpp:g} m (typically 0.25 x lpp)")
         changes.update(kyy=args.kyy)
     return dataclasses.replace(ship, **changes) if changes else ship
 
@@ -390,6 +448,8 @@ def cmd_rao(args, out=None):
         raise CliError("--wavelength-ratio: values must be > 0")
     headings = _headings(args.heading)
     drifts = _drifts(args)
+    limits.check_wave_points({"--heading": headings.size, "--wavelength-ratio": lam.size,
+                              "--drift": 1 if drifts is None else drifts.size})
     sk = _seakeeping_from_args(args, drift=drifts is not None)
     if drifts is not None:
         from hydro.strip.report import drift_rao_table
@@ -417,6 +477,8 @@ def cmd_coefficients(args, out=None):
     drifts = _drifts(args)
     if args.tables:
         return _coefficients_from_tables(args, out, drifts)
+    limits.check_wave_points({"--heading": _headings(args.heading).size, "--nu-l": nul.size,
+                              "--drift": 1 if drifts is None else drifts.size})
     sk = _seakeeping_from_args(args, drift=drifts is not None)
     rows = coefficient_table(sk, _headings(args.heading), nul, drifts)
     write_csv(rows, (["drift_deg"] if drifts is not None else []) + coefficient_columns(), out)
@@ -487,6 +549,8 @@ def _parse_waves(text, heading_deg, seed):
             opts[k.strip()] = float(v)
         except ValueError:
             raise CliError(f"--waves: {k.strip()} must be a number, got {v!r}") from None
+        if not math.isfinite(opts[k.strip()]):
+            raise CliError(f"--waves: {k.strip()} must be a finite number, got {v.strip()!r}")
     mu = relative_wave_direction(heading_deg, opts.pop("dir", 0.0))  # compass direction the waves come from
     ramp = opts.pop("ramp", 30.0)
     try:
@@ -547,6 +611,7 @@ def cmd_simulate(args, out=None):
         raise CliError(f"--duration must be a positive number of seconds, got {args.duration}")
     if not (math.isfinite(args.dt) and 0 < args.dt <= 1.0):
         raise CliError(f"--dt must lie in (0, 1] s, got {args.dt}")
+    limits.check_run_length(args.duration, args.dt)
     from hydro.timedomain.simulation import ShipSimulation
 
     drift = float(args.drift_angle)
@@ -607,16 +672,18 @@ def _add_ship_options(p):
     p.add_argument("--ship", default="s175", help="built-in ship name (s175) or a ship file (TOML; docs/theory/hull.md)")
     p.add_argument("--fn", default="0.15", help="Froude number U/sqrt(g Lpp) (default 0.15; hydro tables: a list)")
     p.add_argument("--heading", default="0,90", help="wave directions chi [deg]: 0 head, 90 beam, 180 following")
-    p.add_argument("--kg", type=float, help="override KG [m above base]")
-    p.add_argument("--gm", type=float, help="override GM_T [m]")
-    p.add_argument("--kxx", type=float, help="override the roll radius of gyration [m] (instead of the roll period)")
-    p.add_argument("--kyy", type=float, help="override the pitch radius of gyration [m]")
+    p.add_argument("--kg", type=_number("--kg", lo=0, lo_open=True), help="override KG [m above base]")
+    p.add_argument("--gm", type=_number("--gm", lo=0, lo_open=True), help="override GM_T [m]")
+    p.add_argument("--kxx", type=_number("--kxx", lo=0, lo_open=True),
+                   help="override the roll radius of gyration [m] (instead of the roll period)")
+    p.add_argument("--kyy", type=_number("--kyy", lo=0, lo_open=True), help="override the pitch radius of gyration [m]")
     p.add_argument("--roll-damping", choices=["ikeda", "critical", "none"], default="ikeda",
                    help="viscous roll damping: Ikeda's method (default), a fraction of critical, or none")
-    p.add_argument("--roll-amplitude", type=float, default=5.0,
+    p.add_argument("--roll-amplitude", type=_number("--roll-amplitude", lo=0, hi=45, lo_open=True), default=5.0,
                    help="roll amplitude [deg] of the equivalent linearisation (Ikeda; default 5)")
-    p.add_argument("--roll-damping-fraction", type=float, default=0.05, help="fraction of critical (default 0.05)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes for the 2D solves (default: all cores)")
+    p.add_argument("--roll-damping-fraction", type=_number("--roll-damping-fraction", lo=0, hi=1), default=0.05,
+                   help="fraction of critical (default 0.05)")
+    p.add_argument("--workers", type=_number("--workers", lo=1, hi=256, integer=True), default=None, help="worker processes for the 2D solves (default: all cores)")
     p.add_argument("--csv", action="store_true", help="print CSV (the default output)")
     p.add_argument("--drift", default=None, help="drift angles beta0 [deg], the paper's sign (V0 = -U beta0): "
                                                  "e.g. 5,0,-5,-10; adds a drift_deg column")
@@ -637,10 +704,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--area-coefficient", type=_positive("--area-coefficient"), help="sectional area coefficient (lewis)")
     s.add_argument("--contour", help="CSV file of y,z points (z down): keel->waterline half contour or full contour")
     s.add_argument("--kr", default="0.1:3.0:0.1", help="K b values: 'a,b,c' or 'start:stop:step' (default 0.1:3.0:0.1)")
-    s.add_argument("--panels", type=int, default=40, help="number of panels on the whole contour (default 40)")
-    s.add_argument("--lid", type=int, default=None, help="interior free-surface points for irregular-frequency removal "
+    s.add_argument("--panels", type=_number("--panels", lo=4, hi=limits.MAX_PANELS, integer=True), default=40, help="number of panels on the whole contour (default 40)")
+    s.add_argument("--lid", type=_number("--lid", lo=0, hi=limits.MAX_LID_POINTS, integer=True), default=None, help="interior free-surface points for irregular-frequency removal "
                                                        "(default max(6, panels/5); 0 disables the removal)")
-    s.add_argument("--roll-centre-z", type=float, default=0.0, help="roll axis depth below the waterline [m] (default 0)")
+    s.add_argument("--roll-centre-z", type=_number("--roll-centre-z"), default=0.0, help="roll axis depth below the waterline [m] (default 0)")
     s.add_argument("--tau0", type=float, default=None,
                    help="lateral drift tau0 = V0 omega/g: adds tau0 times the O(tau) parts to the coefficients and "
                         "appends all couplings and the O(tau) parts (columns *_tau) to the CSV")
@@ -668,7 +735,8 @@ def build_parser() -> argparse.ArgumentParser:
     mm.add_argument("--tables", required=True, help="table file from hydro tables")
     mm.add_argument("--fn-index", type=int, default=0, help="which Froude number of the table (default 0)")
     mm.add_argument("--r2", type=float, default=0.99999, help="target R2 per coupling (default 0.99999, the model's)")
-    mm.add_argument("--max-order", type=int, default=20, help="largest order per coupling (default 20)")
+    mm.add_argument("--max-order", type=_number("--max-order", lo=1, hi=limits.MAX_MEMORY_ORDER, integer=True),
+                    default=20, help="largest order per coupling (default 20)")
     mm.set_defaults(func=cmd_memory)
 
     sm = sub.add_parser("simulate", help="time-domain simulation from a table file", description=cmd_simulate.__doc__)
@@ -702,7 +770,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="the main job: verification table and plots", description=cmd_demo.__doc__)
     d.add_argument("--out", default="out", help="output directory (default ./out)")
-    d.add_argument("--panels", type=int, default=40, help="panels on the semicircle (default 40)")
+    d.add_argument("--panels", type=_number("--panels", lo=4, hi=limits.MAX_PANELS, integer=True), default=40, help="panels on the semicircle (default 40)")
     d.add_argument("--roll-damping", choices=["ikeda", "critical", "none"], default="ikeda",
                    help="viscous roll damping model of the S-175 RAOs (default ikeda)")
     d.set_defaults(func=cmd_demo)
@@ -735,9 +803,13 @@ def main(argv=None) -> int:
     try:
         if hasattr(args, "panels") and args.panels < 4:
             raise CliError(f"--panels must be at least 4, got {args.panels}")
+        check_output_paths(args)
         return args.func(args)
-    except (CliError, GeometryError, ValueError, OSError) as exc:  # TableError is a ValueError
+    except (CliError, GeometryError, ValueError, OSError) as exc:  # TableError, BudgetError are ValueErrors
         print(f"hydro: error: {exc}", file=sys.stderr)
+        return 2
+    except MemoryError:  # a last resort: the budgets of hydro.limits should refuse such a request first
+        print("hydro: error: out of memory (the request exceeds this machine; see hydro.limits)", file=sys.stderr)
         return 2
     except BrokenPipeError:  # pragma: no cover
         return 0

@@ -15,7 +15,7 @@ import numbers
 
 __all__ = ["BudgetError", "MAX_PANELS", "MAX_LID_POINTS", "MAX_CONTOUR_POINTS", "MAX_LIST_VALUES",
            "MAX_WAVE_POINTS", "MAX_TABLE_BYTES", "MAX_TABLE_FILE_BYTES", "MAX_MEMORY_ORDER", "MAX_SIM_STEPS",
-           "MAX_GRID_POINTS", "check_count", "check_panels", "check_lid", "check_contour_points", "check_list_size",
+           "MAX_GRID_POINTS", "MAX_SECTION_WORK", "check_count", "check_panels", "check_section_work", "check_lid", "check_contour_points", "check_list_size",
            "check_wave_points", "table_bytes", "check_table_build", "check_memory_order", "check_run_length"]
 
 #: panels on one section contour (the dense BEM system is (n + lid) x n complex; the work grows like n^2 to n^3:
@@ -23,6 +23,8 @@ __all__ = ["BudgetError", "MAX_PANELS", "MAX_LID_POINTS", "MAX_CONTOUR_POINTS", 
 MAX_PANELS = 1000
 #: interior free-surface (lid) points of the irregular-frequency removal (extra rows of the same system)
 MAX_LID_POINTS = 1000
+#: work of one `hydro section` table: frequencies x panels^2 (1000 panels at 120 frequencies ~ 10 min on one core)
+MAX_SECTION_WORK = 120 * 1000**2
 #: points of one contour (the self-intersection and thin-part checks work on a spatial grid: ~0.3 s for 10 000)
 MAX_CONTOUR_POINTS = 20_000
 #: values in one list option (--kr, --wavelength-ratio, --heading, --nu-l, --drift, --fn)
@@ -72,6 +74,16 @@ def check_panels(n_panels, option: str | None = "--panels") -> int:
 
 def check_lid(n_lid, option: str | None = "--lid") -> int:
     return check_count("number of lid points", n_lid, 0, MAX_LID_POINTS, option)
+
+
+def check_section_work(n_panels: int, n_frequencies: int) -> int:
+    """Refuse a section table of n_frequencies solves with n_panels panels beyond MAX_SECTION_WORK."""
+    work = int(n_frequencies) * int(n_panels) ** 2
+    if work > MAX_SECTION_WORK:
+        raise BudgetError(f"{n_frequencies} frequencies (--kr) with {n_panels} panels (--panels) exceed the work limit "
+                          f"of frequencies x panels^2 <= {MAX_SECTION_WORK:.3g} (hydro.limits; e.g. "
+                          f"{MAX_SECTION_WORK // max(int(n_panels), 1) ** 2} frequencies at {n_panels} panels)")
+    return work
 
 
 def check_contour_points(n_points: int, what: str = "contour") -> int:
@@ -135,6 +147,8 @@ def check_run_length(duration: float, dt: float) -> int:
         if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or v <= 0:
             raise BudgetError(f"{name} must be a positive finite number of seconds, got {v!r}")
     n = int(round(duration / dt))
+    if n < 1:
+        raise BudgetError(f"a run of {duration:g} s (--duration) is shorter than one time step of {dt:g} s (--dt)")
     if n > MAX_SIM_STEPS:
         raise BudgetError(f"a run of {duration:g} s (--duration) at dt = {dt:g} s (--dt) has {n} steps, more than "
                           f"the limit of {MAX_SIM_STEPS} (hydro.limits)")

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from hydro import limits
 from hydro.section.solver import MODES, SectionSolver
 
 BASE_COLUMNS = ["kr", "omega_nd", "a_sway", "b_sway", "a_heave", "b_heave", "a_roll", "b_roll",
@@ -36,6 +37,9 @@ def section_table(contour, kr_values, n_panels=40, rho=1025.0, g=9.81, roll_cent
 
     nu0 is the transverse wave number [1/m] of eq. 17 (0 for the pure 2D problem of Fig. 2).
     """
+    kr_values = np.atleast_1d(np.asarray(kr_values, float))
+    limits.check_list_size(kr_values.size, "--kr")
+    limits.check_section_work(limits.check_panels(n_panels), kr_values.size)
     solver = SectionSolver(contour, n_panels=n_panels, rho=rho, g=g, roll_centre_z=roll_centre_z, n_lid=n_lid)
     b = contour.half_breadth
     B2 = 2.0 * b

@@ -15,11 +15,14 @@ from hydro.ship.hull import Hull
 from hydro.ship.mass import rigid_body_mass_matrix
 from hydro.ship.hydrostatics import Hydrostatics, kxx_from_roll_period, restoring_matrix
 from hydro.ship.offsets import read_offsets_csv
-from hydro.ship.shipfile import BilgeKeels, ShipFile, ShipFileError, read_ship_file
+from hydro.ship.shipfile import BilgeKeels, ShipFile, ShipFileError, check_bilge_keel_width, read_ship_file
 
 
 #: built-in ship files (name -> file in hydro/data)
 BUILTIN_SHIPS = {"s175": "s175.toml"}
+#: the mass of a ship file may differ from the offsets' displacement by at most this factor (a linear model of a
+#: ship floating far from its design waterline is no model of it)
+MASS_RANGE = (0.5, 2.0)
 
 @dataclass(frozen=True)
 class EquilibriumOffset:
@@ -72,10 +75,16 @@ class Ship:
             if abs(sf.beam - b_off) > 0.01 * b_off:
                 raise ShipFileError(f"ship file {str(sf.path)!r}: key 'beam' = {sf.beam:g} m differs by more than "
                                     f"1 % from the offsets' waterline breadth {b_off:g} m")
+        if sf.bilge_keels is not None:
+            check_bilge_keel_width(sf.bilge_keels.width, hull.beam, f"ship file {str(sf.path)!r}, [bilge_keels]")
         hs = hull.hydrostatics(rho=sf.rho)
         w = f"ship file {str(sf.path)!r}, [loading]"
         from_disp = isinstance(sf.mass, str)
         mass = hs.displacement if from_disp else float(sf.mass)
+        if not MASS_RANGE[0] <= mass / hs.displacement <= MASS_RANGE[1]:
+            raise ShipFileError(f"{w}: key 'mass' = {mass:g} kg is {mass / hs.displacement:.3g} x the displacement of "
+                                f"the offsets ({hs.displacement:g} kg); a floating ship needs {MASS_RANGE[0]:g} .. "
+                                f"{MASS_RANGE[1]:g} x")
         if sf.kg is not None:
             kg = sf.kg
             gm = hs.km_t - kg

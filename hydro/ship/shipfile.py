@@ -94,6 +94,29 @@ def _num(tab: dict, key: str, where: str, *, required: bool = True, positive: bo
     return v
 
 
+#: physical ranges of ship-file keys (name -> (lo, hi, what)); a value outside is an error naming the key
+RANGES = {
+    "lpp": (0.5, 600.0, "m (model to the largest ships)"),
+    "rho": (950.0, 1100.0, "kg/m^3 (fresh to sea water)"),
+    "g": (9.7, 9.9, "m/s^2 (the gravity of the Earth)"),
+    "kxx_over_beam": (0.1, 1.0, ""), "kyy_over_lpp": (0.05, 0.5, ""), "kzz_over_lpp": (0.05, 0.5, ""),
+    "roll_period": (1.0, 120.0, "s"), "roll_added_inertia_fraction": (0.0, 1.0, ""),
+}
+#: bilge keels wider than this fraction of the beam are refused (real keels: 1 - 3 % of the beam)
+BILGE_KEEL_MAX_WIDTH_OVER_BEAM = 0.1
+
+
+def _in_range(v: float | None, key: str, where: str, hi: float | None = None, what: str | None = None):
+    """v unchanged if None or inside RANGES[key] (hi: an upper bound of this ship instead of the table's)."""
+    if v is None:
+        return v
+    lo, hi_tab, unit = RANGES.get(key, (0.0, math.inf, ""))
+    hi = hi_tab if hi is None else hi
+    if not lo <= v <= hi:
+        raise ShipFileError(f"{where}: key {key!r} = {v:g} lies outside {lo:g} .. {hi:g} {what or unit}".rstrip())
+    return v
+
+
 def _one_of(tab: dict, keys: tuple[str, ...], where: str) -> str:
     given = [k for k in keys if k in tab]
     if len(given) != 1:
@@ -150,11 +173,11 @@ def read_ship_file(path: str | os.PathLike) -> ShipFile:
     if not offsets.is_file():
         raise ShipFileError(f"{w}: key 'offsets': file {str(offsets)!r} does not exist "
                             "(relative paths are relative to the ship file)")
-    lpp = _num(d, "lpp", w, positive=True)
-    draft = _num(d, "draft", w, positive=True)
-    beam = _num(d, "beam", w, required=False, positive=True)
-    rho = _num(d, "rho", w, required=False, positive=True, default=RHO_SEA)
-    g = _num(d, "g", w, required=False, positive=True, default=G_STD)
+    lpp = _in_range(_num(d, "lpp", w, positive=True), "lpp", w)
+    draft = _in_range(_num(d, "draft", w, positive=True), "draft", w, hi=0.5 * lpp, what="m (half the lpp)")
+    beam = _in_range(_num(d, "beam", w, required=False, positive=True), "beam", w, hi=lpp, what="m (the lpp)")
+    rho = _in_range(_num(d, "rho", w, required=False, positive=True, default=RHO_SEA), "rho", w)
+    g = _in_range(_num(d, "g", w, required=False, positive=True, default=G_STD), "g", w)
     ref = d.get("reference", {})
     if not isinstance(ref, dict):
         raise ShipFileError(f"{w}: 'reference' must be a table")
@@ -176,21 +199,26 @@ def read_ship_file(path: str | os.PathLike) -> ShipFile:
         mass = _num(lo, "mass", wl, positive=True)
     xg = _num(lo, "xg", wl)
     kk = _one_of(lo, ("KG", "GM"), wl)
-    kg = _num(lo, "KG", wl) if kk == "KG" else None
-    gm = _num(lo, "GM", wl, positive=True) if kk == "GM" else None
+    size = f"m (lpp {lpp:g} m)"
+    kg = _in_range(_num(lo, "KG", wl, positive=True), "KG", wl, hi=lpp, what=size) if kk == "KG" else None
+    gm = _in_range(_num(lo, "GM", wl, positive=True), "GM", wl, hi=lpp, what=size) if kk == "GM" else None
     rk = _one_of(lo, ("kxx", "kxx_over_beam", "roll_period"), wl)
-    kxx = _num(lo, "kxx", wl, positive=True) if rk == "kxx" else None
-    kxxb = _num(lo, "kxx_over_beam", wl, positive=True) if rk == "kxx_over_beam" else None
-    tphi = _num(lo, "roll_period", wl, positive=True) if rk == "roll_period" else None
+    kxx = _in_range(_num(lo, "kxx", wl, positive=True), "kxx", wl, hi=lpp, what=size) if rk == "kxx" else None
+    kxxb = _in_range(_num(lo, "kxx_over_beam", wl, positive=True) if rk == "kxx_over_beam" else None,
+                     "kxx_over_beam", wl)
+    tphi = _in_range(_num(lo, "roll_period", wl, positive=True) if rk == "roll_period" else None, "roll_period", wl)
     if "roll_added_inertia_fraction" in lo and tphi is None:
         raise ShipFileError(f"{wl}: key 'roll_added_inertia_fraction' is only used with 'roll_period'")
-    a44 = _num(lo, "roll_added_inertia_fraction", wl, required=False, nonneg=True, default=0.0)
+    a44 = _in_range(_num(lo, "roll_added_inertia_fraction", wl, required=False, nonneg=True, default=0.0),
+                    "roll_added_inertia_fraction", wl)
     yk = _one_of(lo, ("kyy", "kyy_over_lpp"), wl)
-    kyy = _num(lo, "kyy", wl, positive=True) if yk == "kyy" else None
-    kyyl = _num(lo, "kyy_over_lpp", wl, positive=True) if yk == "kyy_over_lpp" else None
+    kyy = _in_range(_num(lo, "kyy", wl, positive=True), "kyy", wl, hi=lpp, what=size) if yk == "kyy" else None
+    kyyl = _in_range(_num(lo, "kyy_over_lpp", wl, positive=True) if yk == "kyy_over_lpp" else None,
+                     "kyy_over_lpp", wl)
     zk = _one_of(lo, ("kzz", "kzz_over_lpp"), wl)
-    kzz = _num(lo, "kzz", wl, positive=True) if zk == "kzz" else None
-    kzzl = _num(lo, "kzz_over_lpp", wl, positive=True) if zk == "kzz_over_lpp" else None
+    kzz = _in_range(_num(lo, "kzz", wl, positive=True), "kzz", wl, hi=lpp, what=size) if zk == "kzz" else None
+    kzzl = _in_range(_num(lo, "kzz_over_lpp", wl, positive=True) if zk == "kzz_over_lpp" else None,
+                     "kzz_over_lpp", wl)
 
     bk = None
     if "bilge_keels" in d:
@@ -200,6 +228,8 @@ def read_ship_file(path: str | os.PathLike) -> ShipFile:
             raise ShipFileError(f"{w}: 'bilge_keels' must be a table ([bilge_keels])")
         _check_keys(t, _BK_KEYS, wb)
         width = _num(t, "width", wb, positive=True)
+        if beam is not None:
+            check_bilge_keel_width(width, beam, wb)
         has_se = "x_start" in t or "x_end" in t
         has_cl = "x_centre" in t or "length" in t
         if has_se and has_cl:
@@ -222,3 +252,12 @@ def read_ship_file(path: str | os.PathLike) -> ShipFile:
                     mass=mass, xg=xg, kg=kg, gm=gm, kxx=kxx, kxx_over_beam=kxxb, roll_period=tphi,
                     roll_added_inertia_fraction=a44, kyy=kyy, kyy_over_lpp=kyyl, kzz=kzz, kzz_over_lpp=kzzl,
                     bilge_keels=bk, description=desc, reference=dict(ref))
+
+
+def check_bilge_keel_width(width: float, beam: float, where: str) -> float:
+    """Refuse bilge keels wider than BILGE_KEEL_MAX_WIDTH_OVER_BEAM of the beam (ShipFileError naming the key)."""
+    if width > BILGE_KEEL_MAX_WIDTH_OVER_BEAM * beam:
+        raise ShipFileError(f"{where}: key 'width' = {width:g} m exceeds {BILGE_KEEL_MAX_WIDTH_OVER_BEAM:g} x the beam "
+                            f"({BILGE_KEEL_MAX_WIDTH_OVER_BEAM * beam:g} m of {beam:g} m): bilge keels are 1 - 3 % of "
+                            "the beam")
+    return width

@@ -48,6 +48,9 @@ COORDINATES = {"omega": "omega", "chi": "chi_deg", "fn": "fn", "beta": "beta0_de
 #: keys of metadata["ship"] the library reads, all positive numbers except the name
 SHIP_KEYS = ("lpp", "beam", "draft", "mass", "g", "rho", "volume")
 MAX_METADATA_CHARS = 1 << 20
+#: fewest section-grid frequencies: the memory fit's high-frequency tail uses the last 12 (N_TAIL of
+#: hydro.timedomain.memory.defaults) and needs at least twice as many
+MIN_GRID_POINTS = 24
 MAX_FROUDE = 0.6
 MAX_DRIFT_DEG = 20.0
 _NPY_HEADER_MAX = 1 << 17     # a .npy header is at most 64 KiB (version 1) ... 4 GiB (version 2); ours are tiny
@@ -88,11 +91,11 @@ def read_table_file(path, max_bytes: int | None = None) -> bytes:
         with os.fdopen(fd, "rb") as fh:
             if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):  # replaced between stat and open
                 raise _err(path, "is not a regular file")
-            blob = fh.read(max_bytes + 1)
+            blob = fh.read(st.st_size)  # the size stat reported (a read of max_bytes would allocate max_bytes)
+            if fh.read(1):
+                raise _err(path, "changed while it was read")
     except OSError as exc:
         raise _err(path, exc.strerror or str(exc)) from None
-    if len(blob) > max_bytes:
-        raise _err(path, f"grew beyond the limit of {max_bytes / 1024**2:.0f} MiB while it was read")
     return blob
 
 
@@ -174,8 +177,9 @@ def parse_table(blob: bytes, path: str = "<bytes>") -> tuple[dict, dict]:
     for dim, coord in COORDINATES.items():
         shape = headers[coord][0]
         cap = limits.MAX_GRID_POINTS if dim == "grid" else limits.MAX_LIST_VALUES
-        if len(shape) != 1 or not 1 <= shape[0] <= cap:
-            raise _err(path, f"member {coord!r} must be a list of 1 to {cap} values, got shape {shape}")
+        least = MIN_GRID_POINTS if dim == "grid" else 1
+        if len(shape) != 1 or not least <= shape[0] <= cap:
+            raise _err(path, f"member {coord!r} must be a list of {least} to {cap} values, got shape {shape}")
         dims[dim] = shape[0]
     known_bytes = extra_bytes = 0
     for name, (shape, dtype, hb) in headers.items():
@@ -267,8 +271,9 @@ def check_tables(d: dict, path: str = "<tables>") -> dict:
     dims = {}
     for dim, coord in COORDINATES.items():
         a = np.asarray(d[coord])
-        if a.ndim != 1 or a.size == 0:
-            raise _err(path, f"member {coord!r} must be a non-empty list, got shape {a.shape}")
+        least = MIN_GRID_POINTS if dim == "grid" else 1
+        if a.ndim != 1 or a.size < least:
+            raise _err(path, f"member {coord!r} must be a list of {least} to ... values, got shape {a.shape}")
         dims[dim] = a.size
     for name in SHAPES:
         a = np.asarray(d[name])

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hydro import limits
 from hydro.constants import MODES
 from hydro.timedomain.memory.defaults import COUPLING_THRESHOLD, POLE_FLOOR, TAPER_FRACTION
 from hydro.timedomain.memory.infinite_frequency import InfiniteFrequencyEstimate, estimate_infinite_frequency
@@ -347,14 +348,15 @@ def fit_state_space(omega, A, B, A_inf, B_inf, couplings=None, r2_target=0.99, m
     (estimate_infinite_frequency(...).tail; default fit_tail). K_check: R2 of K(t) against retardation_functions on
     [2 pi/omega_max, taper start] (the grid does not resolve K on shorter time scales; the part of K(0) from beyond
     omega_max, the tail share, is reported per coupling)."""
+    max_order = limits.check_memory_order(max_order, option="max_order")
+    if not (isinstance(r2_target, (int, float)) and 0 < r2_target < 1):
+        raise ValueError(f"r2_target must be in (0, 1), got {r2_target!r}")
     w = _check_grid(omega, A, B)
     A = np.asarray(A, float)
     B = np.asarray(B, float)
     A_inf = np.asarray(A_inf, float)
     B_inf = np.asarray(B_inf, float)
     D = np.zeros((5, 5)) if D is None else np.asarray(D, float)
-    if not (0 < r2_target < 1) or int(max_order) < 1:
-        raise ValueError("r2_target must be in (0, 1) and max_order >= 1")
     Kh = memory_frequency_response(w, A, B, A_inf, B_inf, D)
     if weighting == "uniform":       # quadrature weights d omega: R2 and the fit measure the whole band evenly
         wq = np.gradient(w)
