@@ -698,10 +698,11 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Sectional added mass and damping of a 2D section, in the paper's Fig. 2 "
                                    "normalisation (a/rho(2b)^2, b/rho omega(2b)^2; b = waterline half-breadth).")
     s.add_argument("--shape", choices=["semicircle", "rectangle", "lewis"], help="built-in shape (default semicircle)")
-    s.add_argument("--radius", type=_positive("--radius"), help="semicircle radius [m] (default 1)")
-    s.add_argument("--beam", type=_positive("--beam"), help="beam B [m] (rectangle, lewis)")
-    s.add_argument("--draft", type=_positive("--draft"), help="draft T [m] (rectangle, lewis)")
-    s.add_argument("--area-coefficient", type=_positive("--area-coefficient"), help="sectional area coefficient (lewis)")
+    s.add_argument("--radius", type=_number("--radius", lo=0, hi=1e4, lo_open=True), help="semicircle radius [m] (default 1)")
+    s.add_argument("--beam", type=_number("--beam", lo=0, hi=1e4, lo_open=True), help="beam B [m] (rectangle, lewis)")
+    s.add_argument("--draft", type=_number("--draft", lo=0, hi=1e4, lo_open=True), help="draft T [m] (rectangle, lewis)")
+    s.add_argument("--area-coefficient", type=_number("--area-coefficient", lo=0, hi=1, lo_open=True),
+                   help="sectional area coefficient (lewis)")
     s.add_argument("--contour", help="CSV file of y,z points (z down): keel->waterline half contour or full contour")
     s.add_argument("--kr", default="0.1:3.0:0.1", help="K b values: 'a,b,c' or 'start:stop:step' (default 0.1:3.0:0.1)")
     s.add_argument("--panels", type=_number("--panels", lo=4, hi=limits.MAX_PANELS, integer=True), default=40, help="number of panels on the whole contour (default 40)")

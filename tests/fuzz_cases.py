@@ -380,7 +380,7 @@ def contour_cases(rng, n):
         if kind == "text":
             text = "y,z\n0,abc\n1,0\n"
         else:
-            text = "y,z\n" + "".join(f"{y!r},{z!r}\n" for y, z in pts)
+            text = "y,z\n" + "".join(f"{float(y)!r},{float(z)!r}\n" for y, z in pts)
         out.append((f"contour:{kind}:{k}", text, kind not in ("valid", "scaled")))
     return out
 

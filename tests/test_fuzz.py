@@ -66,8 +66,12 @@ def test_fuzz_table_files_through_the_cli(tmp_path):
     rng = np.random.default_rng(7)
     tally = fc.Tally()
     cmds = [["simulate", "--duration", "1"], ["memory"], ["rao", "--fn", "0.1"], ["coefficients", "--fn", "0.1"]]
+    # a mutation the schema accepts (e.g. F_tau negated) would start a memory fit of the synthetic table in
+    # simulate/memory (~30 s, valid work, not a hang): those go through rao/coefficients, which read the table only
     for k, (label, path, needles) in enumerate(fc.table_cases(rng, 24, str(tmp_path))):
         argv = cmds[k % len(cmds)] + ["--tables", path]
+        if k % 4 < 2 and fc.run_library(lambda: load_tables(path), [], (TableError,))[0] == "accepted":
+            argv = cmds[2 + k % 2] + ["--tables", path]
         outcome, detail = fc.run_cli(argv, needles, inputs=[path], seconds=20)
         tally.add("table files (CLI)", label, outcome, detail)
     _assert_clean(tally)
@@ -217,8 +221,11 @@ def test_fuzz_contour_files(tmp_path):
                                      seconds=20)
         if expect_error and outcome == "accepted":
             outcome, detail = "unclear", "a bad contour was accepted: " + detail
+        if not expect_error and outcome == "clear":
+            outcome, detail = "unclear", "a valid contour was refused: " + detail
         tally.add("contour files (hydro section)", label, outcome, detail)
     _assert_clean(tally)
+    assert tally.counts["contour files (hydro section)"]["accepted"] >= 5  # the valid draws went through
 
 
 def test_spike_contour_is_refused():

@@ -26,7 +26,7 @@ def _trajectory(sim, times):
 
 def test_fit_is_cached_per_file(table_path):
     assert load_model_data(table_path) is load_model_data(table_path)
-    with pytest.raises(TableError, match="No such file"):
+    with pytest.raises(TableError, match="does not exist"):
         load_model_data(table_path + ".missing")
 
 

@@ -34,6 +34,8 @@ class GeometryError(ValueError):
 
 
 _TOL = 1e-9
+#: largest |y|, |z| of a contour [m]
+MAX_COORDINATE = 1e5
 
 
 #: a contour part (or the whole section) narrower than this fraction of the draft is refused: a spike or slit the
@@ -199,6 +201,8 @@ class SectionContour:
                 object.__setattr__(self, "corners", None)
         if y.size < 3:
             self._fail(f"needs at least 3 distinct points, got {y.size}")
+        if np.max(np.abs(np.r_[y, z])) > MAX_COORDINATE:
+            self._fail(f"a coordinate exceeds {MAX_COORDINATE:g} m (coordinates are in metres)")
         if np.any(z < -_TOL):
             k = int(np.flatnonzero(z < -_TOL)[0])
             self._fail(f"point {k} (y={y[k]:g}, z={z[k]:g}) lies above the waterline (z must be >= 0, z downward)")

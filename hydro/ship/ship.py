@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hydro.section.geometry import GeometryError
 from hydro.ship.hull import Hull
 from hydro.ship.mass import rigid_body_mass_matrix
 from hydro.ship.hydrostatics import Hydrostatics, kxx_from_roll_period, restoring_matrix
@@ -69,7 +70,11 @@ class Ship:
     @classmethod
     def from_ship_file(cls, sf: ShipFile) -> "Ship":
         offsets = read_offsets_csv(sf.offsets)
-        hull = Hull.from_offsets(offsets, sf.draft, sf.lpp, sf.beam, name=sf.name)
+        try:
+            hull = Hull.from_offsets(offsets, sf.draft, sf.lpp, sf.beam, name=sf.name)
+        except GeometryError as exc:
+            raise ShipFileError(f"ship file {str(sf.path)!r}: the offsets {str(sf.offsets)!r} at key 'draft' = "
+                                f"{sf.draft:g} m give an invalid section ({exc})") from None
         if sf.beam is not None:
             b_off = 2.0 * float(np.max(hull.half_breadths))
             if abs(sf.beam - b_off) > 0.01 * b_off:

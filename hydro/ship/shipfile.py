@@ -174,7 +174,10 @@ def read_ship_file(path: str | os.PathLike) -> ShipFile:
         raise ShipFileError(f"{w}: key 'offsets': file {str(offsets)!r} does not exist "
                             "(relative paths are relative to the ship file)")
     lpp = _in_range(_num(d, "lpp", w, positive=True), "lpp", w)
-    draft = _in_range(_num(d, "draft", w, positive=True), "draft", w, hi=0.5 * lpp, what="m (half the lpp)")
+    draft = _num(d, "draft", w, positive=True)
+    if not 0.005 * lpp <= draft <= 0.5 * lpp:
+        raise ShipFileError(f"{w}: key 'draft' = {draft:g} m lies outside {0.005 * lpp:g} .. {0.5 * lpp:g} m "
+                            "(0.005 to 0.5 x lpp)")
     beam = _in_range(_num(d, "beam", w, required=False, positive=True), "beam", w, hi=lpp, what="m (the lpp)")
     rho = _in_range(_num(d, "rho", w, required=False, positive=True, default=RHO_SEA), "rho", w)
     g = _in_range(_num(d, "g", w, required=False, positive=True, default=G_STD), "g", w)

@@ -1,0 +1,91 @@
+"""The robustness table of docs/robustness.md: generated bad inputs at each input surface of the library and the CLI
+(tests/fuzz_cases.py, seeded), counted by outcome. Prints a Markdown table and the cases that went wrong.
+
+    PYTHONPATH=$PWD python bench/fuzz_report.py [--cases-per-surface N] [--seed S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "tests"))
+
+import fuzz_cases as fc  # noqa: E402
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases-per-surface", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=20261216)
+    a = ap.parse_args(argv)
+    from hydro.ship import load_ship
+    from hydro.ship.shipfile import ShipFileError
+    from hydro.tables.table import TableError, load_tables
+
+    rng = np.random.default_rng(a.seed)
+    n = a.cases_per_surface
+    tally = fc.Tally()
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        good = os.path.join(tmp, "good.npz")
+        np.savez(good, **fc.synthetic_table())
+        # table files, through the library and through four sub-commands
+        for label, path, needles in fc.table_cases(rng, n, tmp):
+            o, d = fc.run_library(lambda: load_tables(path), needles, (TableError,),
+                                  check=lambda t: all(np.all(np.isfinite(v)) for k, v in t.arrays.items()
+                                                      if k != "metadata"))
+            tally.add("table files (load_tables)", label, o, d)
+        cmds = [["simulate", "--duration", "1"], ["memory"], ["rao", "--fn", "0.1"], ["coefficients", "--fn", "0.1"]]
+    # a mutation the schema accepts (e.g. F_tau negated) would start a memory fit of the synthetic table in
+    # simulate/memory (~30 s, valid work, not a hang): those go through rao/coefficients, which read the table only
+        for k, (label, path, needles) in enumerate(fc.table_cases(rng, n // 2, tmp)):
+            argv = cmds[k % 4] + ["--tables", path]
+            if k % 4 < 2 and fc.run_library(lambda: load_tables(path), [], (TableError,))[0] == "accepted":
+                argv = cmds[2 + k % 2] + ["--tables", path]
+            o, d = fc.run_cli(argv, needles, inputs=[path])
+            tally.add("table files (CLI)", label, o, d)
+        fifo = os.path.join(tmp, "fifo.npz")
+        os.mkfifo(fifo)
+        for path in (fifo, "/dev/zero", tmp):
+            o, d = fc.run_subprocess(["simulate", "--tables", path, "--duration", "1"], ["not a regular file"])
+            tally.add("table files (CLI)", f"special:{path}", o, d)
+        # contour files through hydro section
+        for k, (label, text, expect_error) in enumerate(fc.contour_cases(rng, n)):
+            p = os.path.join(tmp, f"c{k}.csv")
+            with open(p, "w") as fh:
+                fh.write(text)
+            o, d = fc.run_cli(["section", "--contour", p, "--kr", "0.5,1.0"], [p, "contour"], inputs=[p])
+            if (expect_error and o == "accepted") or (not expect_error and o == "clear"):
+                o = "unclear"
+            tally.add("contour files (hydro section)", label, o, d)
+        # ship files through load_ship
+        offsets = os.path.join(os.path.dirname(fc.__file__), os.pardir, "hydro", "data", "s175_offsets.csv")
+        for k, (label, text, key) in enumerate(fc.ship_cases(rng, n, os.path.abspath(offsets))):
+            p = os.path.join(tmp, f"s{k}.toml")
+            with open(p, "w") as fh:
+                fh.write(text)
+            o, d = fc.run_library(lambda: load_ship(p), [key, "toml", "[loading]"], (ShipFileError,))
+            tally.add("ship files (load_ship)", label, o, d)
+        # command-line values and sizes
+        sys.path.insert(0, os.path.dirname(fc.__file__))
+        from test_fuzz import _cli_cases
+
+        for argv, needles in _cli_cases(rng, good):
+            o, d = fc.run_cli(argv, needles, inputs=[good])
+            tally.add("CLI values and sizes", " ".join(argv[-2:]), o, d)
+    print(tally.table())
+    print(f"\n{sum(sum(c.values()) for c in tally.counts.values())} cases in {time.perf_counter() - t0:.1f} s "
+          f"(seed {a.seed})")
+    for s, lab, o, d in tally.failures:
+        print(f"- {s} | {lab} | {o} | {d}")
+    return 1 if tally.failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
