@@ -51,18 +51,6 @@ def parse_float_list(text: str, name: str) -> np.ndarray:
     return vals
 
 
-def _positive(name):
-    def conv(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not (math.isfinite(v) and v > 0):
-            raise argparse.ArgumentTypeError(f"{name} must be a positive finite number, got {text!r}")
-        return v
-    return conv
-
-
 def _number(name, lo=None, hi=None, integer=False, lo_open=False):
     """argparse type: a finite number (an integer with integer=True) within [lo, hi] ((lo, hi] with lo_open),
     the message naming the option."""
