@@ -71,7 +71,7 @@ def test_plot_run_writes_a_png(data, tmp_path):
 
 def test_simulate_ctrl_c_leaves_a_valid_partial_csv_and_exits_130(small_table_path, tmp_path):
     out = tmp_path / "long.csv"
-    cmd = [sys.executable, "-m", "hydro.cli", "simulate", "--tables", small_table_path, "--duration", "1e6",
+    cmd = [sys.executable, "-m", "hydro.cli", "simulate", "--tables", small_table_path, "--duration", "2e5",
            "--dt", "0.05", "--waves", "jonswap:hs=2,tp=10,dir=90,n=40", "--out", str(out)]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
