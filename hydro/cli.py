@@ -468,6 +468,27 @@ def cmd_tables(args, out=None):
     return 0
 
 
+def cmd_export(args, out=None):
+    """Write a table file in another tool's format: NetCDF (Capytaine's layout), WEC-Sim BEMIO HDF5 or WAMIT .1/.3
+    (docs/formats.md)."""
+    from .table_export import FORMATS, export_tables, output_paths
+    from .tables import load_tables
+
+    out = out or sys.stdout
+    if args.format not in FORMATS:
+        raise CliError(f"--format {args.format!r} is not one of {', '.join(FORMATS)}")
+    if args.ulen is not None and args.format != "wamit":
+        raise CliError("--ulen applies to --format wamit only")
+    paths = output_paths(args.out, args.format)
+    if any(os.path.realpath(p) == os.path.realpath(args.tables) for p in paths):
+        raise CliError(f"--out {args.out!r} would overwrite the input table {args.tables!r}")
+    t = load_tables(args.tables)
+    opts = {"ulen": args.ulen} if args.ulen is not None else {}
+    for p in export_tables(t, args.out, args.format, drift_deg=args.drift, fn_index=args.fn_index, **opts):
+        out.write(f"wrote {p}\n")
+    return 0
+
+
 def _parse_waves(text, heading_deg, seed):
     """'none' | 'regular:amp=A,period=T,dir=CHI[,ramp=R]' | 'jonswap:hs=H,tp=T,dir=CHI[,gamma=G][,s=S][,n=N][,ramp=R]'
     | 'pm:hs=H,tp=T,dir=CHI[,s=S][,n=N][,ramp=R]'; dir is the wave direction relative to the ship (0 head, 90 from
@@ -692,6 +713,16 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--wavelength-ratio", default="0.3:3.0:0.0692307692", help="lambda/L values (default 40 in 0.3-3.0)")
     t.add_argument("--out", required=True, help="output .npz file")
     t.set_defaults(func=cmd_tables)
+
+    ex = sub.add_parser("export", help="write a table file as NetCDF (Capytaine), BEMIO HDF5 or WAMIT .1/.3",
+                        description=cmd_export.__doc__)
+    ex.add_argument("--tables", required=True, help="table file from hydro tables")
+    ex.add_argument("--format", required=True, help="netcdf | bemio | wamit")
+    ex.add_argument("--out", required=True, help="output file (wamit: the stem of <stem>.1 and <stem>.3)")
+    ex.add_argument("--drift", type=float, default=0.0, help="drift angle beta0 [deg] of the coefficients (default 0)")
+    ex.add_argument("--fn-index", type=int, default=0, help="which Froude number of the table (default 0)")
+    ex.add_argument("--ulen", type=float, default=None, help="WAMIT's length scale ULEN [m] (default 1)")
+    ex.set_defaults(func=cmd_export)
 
     f = sub.add_parser("figures", help="regenerate the paper's figures (PNG + CSV)", description=cmd_figures.__doc__)
     f.add_argument("--out", default="out/figures", help="output directory (default out/figures)")

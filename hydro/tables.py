@@ -170,7 +170,7 @@ def _metadata(ship, sk, roll_damping, grid):
         },
         "ship": {"name": ship.name, "lpp": ship.lpp, "beam": ship.beam, "draft": ship.draft, "mass": ship.mass,
                  "xg": ship.xg, "kg": ship.kg, "gm": ship.gm, "kxx_used": sk.body.kxx, "kyy": ship.kyy,
-                 "kzz": ship.kzz, "rho": ship.rho, "g": ship.g, "volume": hs.volume, "lcb": hs.lcb,
+                 "kzz": ship.kzz, "rho": ship.rho, "g": ship.g, "volume": hs.volume, "lcb": hs.lcb, "kb": hs.kb,
                  "origin_from_midship": sk.origin},
         "settings": {"roll_damping": roll_damping, "roll_amplitude_rad": sk.roll_amplitude,
                      "panels": list(map(int, sk.database.panel_counts)), "section_grid_n": int(grid.size),
@@ -273,21 +273,3 @@ def load_tables(path: str) -> DriftTables:
     meta = _validate(d, path)
     return DriftTables(arrays=d, metadata=meta, path=path)
 
-
-def export_netcdf(tables: DriftTables, path: str) -> None:  # pragma: no cover - optional dependency
-    """Optional labelled-array export (needs xarray and a NetCDF engine; not installed by default)."""
-    try:
-        import xarray as xr
-    except ImportError as exc:
-        raise TableError("NetCDF export needs the optional package xarray (pip install xarray netcdf4)") from exc
-    a = tables.arrays
-    modes = ["sway", "heave", "roll", "pitch", "yaw"]
-    ds = xr.Dataset(
-        {"xi1_re": (("fn", "chi_deg", "omega", "mode"), a["xi1"].real),
-         "xi1_im": (("fn", "chi_deg", "omega", "mode"), a["xi1"].imag),
-         "xi_tau_re": (("fn", "chi_deg", "omega", "mode"), a["xi_tau"].real),
-         "xi_tau_im": (("fn", "chi_deg", "omega", "mode"), a["xi_tau"].imag),
-         "omega_e0": (("fn", "chi_deg", "omega"), a["omega_e0"])},
-        coords={"fn": a["fn"], "chi_deg": a["chi_deg"], "omega": a["omega"], "mode": modes},
-        attrs={"metadata": json.dumps(tables.metadata)})
-    ds.to_netcdf(path)
