@@ -290,26 +290,30 @@ def _zero_speed_radiation(d: ExportData, fmt: str):
     return d.A[c], d.B[c]
 
 
-def radiation_irf(omega_grid, B_grid, t, n_fine: int = 4000):
-    """Radiation impulse response K(t) = (2/pi) int_0^inf B(w) cos(w t) dw (Cummins/Ogilvie), (n_t, ...) for
-    B_grid (n_grid, ...): B interpolated by a cubic spline onto a uniform grid from 0 (B(0) = 0) to the grid's end
-    (B is taken as zero beyond), then the trapezoidal rule."""
-    from scipy.interpolate import CubicSpline
+def radiation_memory(tables: DriftTables, fn_index: int = 0, dt: float = 0.1, t_min: float = 60.0):
+    """The radiation memory of the table's wide radiation grid by the project's method (hydro.radiation_memory, the
+    time-domain model's): A_inf, B_inf fitted by Ogilvie's relation and the retardation function
+    K(t) = (2/pi) int (B - B_inf) cos(w t) dw on t = 0, dt, ... up to max(t_min, the data's truncation time).
+    Ogilvie's relation at speed has one more term: A(w) = A_inf + D/w^2 - (1/w) int K sin(w t) dt.
+    Returns (t, K (n_t, 5, 5), A_inf, B_inf, D (5, 5)) in the table's modes and frame."""
+    from . import radiation_memory as rm
 
-    w = np.concatenate([[0.0], omega_grid])
-    Bz = np.concatenate([np.zeros((1,) + B_grid.shape[1:]), B_grid])
-    wf = np.linspace(0.0, omega_grid[-1], n_fine)
-    Bf = CubicSpline(w, Bz, axis=0)(wf)
-    cos = np.cos(np.outer(t, wf))  # (n_t, n_fine)
-    wts = np.full(n_fine, wf[1] - wf[0]); wts[[0, -1]] *= 0.5
-    return (2 / np.pi) * np.einsum("tw,w,w...->t...", cos, wts, Bf)
+    a = tables.arrays
+    w, A, B = a["omega_grid"], a["A_grid"][fn_index], a["B_grid"][fn_index]
+    est = rm.estimate_infinite_frequency(w, A, B, A_inf_hint=a["A_inf"][fn_index])
+    t_max = rm.truncation_time(w, B, est.B_inf)
+    t = np.arange(0.0, max(t_min, t_max) + 0.5 * dt, dt)
+    K = rm.retardation_functions(w, B, est.B_inf, t, t_max=t_max)
+    return t, K, est.A_inf, est.B_inf, est.D
 
 
-def to_bemio_h5(tables: DriftTables, path: str, *, drift_deg: float = 0.0, fn_index: int = 0,
-                irf_t=None) -> None:
+def to_bemio_h5(tables: DriftTables, path: str, *, drift_deg: float = 0.0, fn_index: int = 0) -> None:
     """HDF5 file in the layout of WEC-Sim's writeBEMIOH5.m (read by readBEMIOH5.m): one body, 6 DOFs,
     coefficients normalised (A/rho, B/(rho omega), F/(rho g), C/(rho g), K/rho), arrays in MATLAB's dimension order
-    as stored by MATLAB (an array of MATLAB size (a, b) is an HDF5 dataset of shape (b, a))."""
+    as stored by MATLAB (an array of MATLAB size (a, b) is an HDF5 dataset of shape (b, a)). The infinite-frequency
+    added mass and the radiation impulse response are those of the project's memory model (`radiation_memory`),
+    so that WEC-Sim's convolution integral is consistent with them; the speed terms WEC-Sim has no place for are
+    stored in extra datasets: B_inf as radiation_damping/inf_freq, D as added_mass/speed_term."""
     import h5py
 
     d = export_data(tables, drift_deg=drift_deg, fn_index=fn_index)
@@ -320,8 +324,8 @@ def to_bemio_h5(tables: DriftTables, path: str, *, drift_deg: float = 0.0, fn_in
                           "hydro tables for a BEMIO export")
     rho, g, w = d.rho, d.g, d.omega
     F = np.swapaxes(d.F, 0, 1).transpose(2, 1, 0)  # (6, n_chi, n_omega): MATLAB hydro.ex_re layout
-    t = np.arange(0.0, 60.0 + 1e-9, 0.1) if irf_t is None else np.asarray(irf_t, float)
-    K = radiation_irf(d.omega_grid, d.B_grid, t)  # (n_t, 6, 6)
+    t, K5, A_inf5, B_inf5, D5 = radiation_memory(tables, int(fn_index))
+    K, A_inf, B_inf, D = _embed_matrix(K5), _embed_matrix(A_inf5), _embed_matrix(B_inf5), _embed_matrix(D5)
     T = d.metadata["ship"]["draft"]
     zg_up = -(T - ship["kg"])
     zb_up = -(T - ship["kb"])
@@ -365,7 +369,7 @@ def to_bemio_h5(tables: DriftTables, path: str, *, drift_deg: float = 0.0, fn_in
             c = "body1/hydro_coeffs/"
             par(c + "linear_restoring_stiffness", d.C / (rho * g),
                 "Hydrostatic stiffness matrix (normalized by rho*g)", "N/m")
-            par(c + "added_mass/inf_freq", d.A_inf / rho, "Infinite frequency added mass (normalized by rho)", "kg")
+            par(c + "added_mass/inf_freq", A_inf / rho, "Infinite frequency added mass (normalized by rho)", "kg")
             # MATLAB hydro.A is (6, 6, Nf) and written permuted [3 2 1]: the HDF5 dataset reads [i, j, k] in C order
             par(c + "added_mass/all", np.moveaxis(A, 0, -1) / rho, "Added mass (normalized by rho)", "kg")
             par(c + "radiation_damping/all", np.moveaxis(B, 0, -1) / (rho * w),
@@ -381,6 +385,12 @@ def to_bemio_h5(tables: DriftTables, path: str, *, drift_deg: float = 0.0, fn_in
                 "s")
             par(c + "radiation_damping/impulse_response_fun/w", d.omega_grid,
                 "Frequencies of the radiation damping the impulse response function is computed from", "rad/s")
+            par(c + "radiation_damping/inf_freq", B_inf / rho,
+                "Infinite frequency radiation damping (normalized by rho; not in the impulse response function)",
+                "kg/s")
+            par(c + "added_mass/speed_term", D / rho,
+                "D of the added mass A_inf + D/w^2 at speed (normalized by rho; equivalent to a stiffness -D)",
+                "kg/s^2")
             for k, v in conv.items():
                 h.attrs[k] = v if isinstance(v, float) else np.bytes_(str(v))
             h.attrs["time_convention"] = np.bytes_("x(t) = Re[X exp(+i omega t)] (WAMIT's, as BEMIO)")
@@ -462,5 +472,5 @@ def output_paths(path: str, format: str) -> list[str]:
 
 
 __all__ = ["FORMATS", "DOF_NAMES", "AXIS_SIGN", "ExportError", "ExportData", "export_data", "export_tables",
-           "to_dataset", "to_netcdf", "to_bemio_h5", "to_wamit", "wave_direction_from_chi", "radiation_irf",
+           "to_dataset", "to_netcdf", "to_bemio_h5", "to_wamit", "wave_direction_from_chi", "radiation_memory",
            "separate_complex_values", "output_paths", "TableError"]

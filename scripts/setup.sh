@@ -20,5 +20,6 @@ if ! .venv/bin/python -c "import lark, sys; sys.exit(0 if int(lark.__version__.s
 fi
 .venv/bin/python -c "
 import numpy, scipy, matplotlib, hydro, lark, fmpy, pythonfmu, mcap, mcap_ros2, rclpy, nav_msgs.msg, geometry_msgs.msg
+import xarray, h5py, h5netcdf
 from fmpy.validation import validate_fmu
 print('setup ok: numpy', numpy.__version__, 'scipy', scipy.__version__, 'fmpy', fmpy.__version__, 'lark', lark.__version__, 'rclpy ok')"
