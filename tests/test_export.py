@@ -470,3 +470,16 @@ def test_export_tables_dispatch_and_wamit_stem(table, tmp_path):
     assert export_tables(table, str(tmp_path / "a.3"), "wamit") == [str(tmp_path / "a.1"), str(tmp_path / "a.3")]
     with pytest.raises(ExportError, match="format 'csv'"):
         export_tables(table, str(tmp_path / "a.csv"), "csv")
+
+
+def test_bemio_refuses_a_table_without_kb(table, tmp_path):
+    """Tables written before KB was recorded: a clear error before any work, no file."""
+    import copy
+    import dataclasses
+
+    meta = copy.deepcopy(table.metadata)
+    del meta["ship"]["kb"]
+    old = dataclasses.replace(table, metadata=meta)
+    with pytest.raises(ExportError, match="does not record KB"):
+        to_bemio_h5(old, str(tmp_path / "old.h5"))
+    assert os.listdir(tmp_path) == []
