@@ -28,9 +28,6 @@ FORMATS = ("netcdf", "bemio", "wamit")
 DOF_NAMES = ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")
 """The six rigid-body DOFs, in Capytaine's names and WAMIT's order (I = 1..6)."""
 
-PROJECT_MODES = ("sway", "heave", "roll", "pitch", "yaw")
-_MODE_INDEX = np.array([1, 2, 3, 4, 5])  # project mode k -> rigid-body DOF _MODE_INDEX[k]; surge is not computed
-
 AXIS_SIGN = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
 """Sign of each DOF from the project's axes (x fwd, y stbd, z down) to x fwd, y port, z up (rotation by pi about x:
 translations and rotations about y and z flip)."""
@@ -54,7 +51,8 @@ def wave_direction_from_chi(chi_deg):
 
 
 def _embed_matrix(x5):
-    """(..., 5, 5) in the project's modes -> (..., 6, 6) rigid-body DOFs in the z-up frame (surge zero)."""
+    """(..., 5, 5) in the project's modes (sway, heave, roll, pitch, yaw) -> (..., 6, 6) rigid-body DOFs in the z-up
+    frame (surge zero)."""
     out = np.zeros(x5.shape[:-2] + (6, 6), dtype=x5.dtype)
     out[..., 1:, 1:] = x5
     return out * (AXIS_SIGN[:, None] * AXIS_SIGN[None, :])
@@ -81,7 +79,7 @@ class ExportData:
     A: np.ndarray; B: np.ndarray; A_tau: np.ndarray; B_tau: np.ndarray; B_visc: np.ndarray  # (n_chi, n_omega, 6, 6)
     F: np.ndarray; F_tau: np.ndarray; xi: np.ndarray; xi_tau: np.ndarray                    # (n_chi, n_omega, 6)
     M: np.ndarray; C: np.ndarray; A_inf: np.ndarray                                          # (6, 6)
-    omega_grid: np.ndarray; B_grid: np.ndarray                                               # (n_grid), (n_grid, 6, 6)
+    omega_grid: np.ndarray                                                                   # radiation grid
     speed: float; fn: float; drift_deg: float; rho: float; g: float; lpp: float
     metadata: dict
     source: str
@@ -122,8 +120,8 @@ def export_data(tables: DriftTables, *, drift_deg: float = 0.0, fn_index: int = 
         A=_embed_matrix(A), B=_embed_matrix(B), A_tau=_embed_matrix(a["A_tau"][f]), B_tau=_embed_matrix(a["B_tau"][f]),
         B_visc=_embed_matrix(a["B_visc"][f]), F=_embed_vector(F), F_tau=_embed_vector(a["F_tau"][f]),
         xi=_embed_vector(xi), xi_tau=_embed_vector(a["xi_tau"][f]), M=M, C=_embed_matrix(np.asarray(a["C"], float)),
-        A_inf=_embed_matrix(a["A_inf"][f]), omega_grid=np.asarray(a["omega_grid"], float),
-        B_grid=_embed_matrix(a["B_grid"][f]), speed=float(a["speed"][f]), fn=float(a["fn"][f]), drift_deg=drift_deg,
+        A_inf=_embed_matrix(a["A_inf"][f]), omega_grid=np.asarray(a["omega_grid"], float), speed=float(a["speed"][f]),
+        fn=float(a["fn"][f]), drift_deg=drift_deg,
         rho=float(ship["rho"]), g=float(ship["g"]), lpp=float(ship["lpp"]), metadata=tables.metadata,
         source=str(tables.path))
 
