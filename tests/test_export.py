@@ -361,8 +361,9 @@ def read_wamit_1(path):
     return out, ainf
 
 
-def read_wamit_3(path):
-    """{(period, beta_deg): Fbar (6,) complex}, with the modulus/phase columns checked against Re/Im."""
+def read_wamit_3(path, rel=1e-6):
+    """{(period, beta_deg): Fbar (6,) complex}, with the modulus/phase columns checked against Re/Im (to `rel`,
+    the precision the writer prints the phase with)."""
     out = {}
     with open(path) as fh:
         for line in fh:
@@ -372,7 +373,7 @@ def read_wamit_3(path):
             per, beta, i = float(p[0]), float(p[1]), int(p[2]) - 1
             mod, pha, re, im = map(float, p[3:7])
             z = complex(re, im)
-            assert abs(mod * np.exp(1j * math.radians(pha)) - z) <= 1e-6 * max(abs(z), 1e-30) + 1e-12
+            assert abs(mod * np.exp(1j * math.radians(pha)) - z) <= rel * max(abs(z), 1e-30) + 1e-12
             out.setdefault((per, beta), np.full(6, np.nan, complex))[i] = z
     return out
 
@@ -483,3 +484,35 @@ def test_bemio_refuses_a_table_without_kb(table, tmp_path):
     with pytest.raises(ExportError, match="does not record KB"):
         to_bemio_h5(old, str(tmp_path / "old.h5"))
     assert os.listdir(tmp_path) == []
+
+
+def test_capytaine_writes_the_same_wamit_files_from_the_netcdf_export(zero_speed_table, tmp_path):
+    """Capytaine's own reader and WAMIT writer (capytaine.io.xarray.merge_complex_values, capytaine.io.wamit) applied
+    to the NetCDF export reproduce the WAMIT export: the conjugation (Capytaine's e^{-i omega t} back to WAMIT's), DOF
+    names, dimension layout and normalisations of the NetCDF file are read by Capytaine as the WAMIT writer means
+    them. Capytaine writes zero speed only and no infinite-frequency rows from this file. Runs where
+    capytaine is installed (it pins pandas < 3, so it is not a test dependency)."""
+    pytest.importorskip("capytaine")
+    from capytaine.io import wamit as capytaine_wamit
+    from capytaine.io.xarray import merge_complex_values
+
+    to_netcdf(zero_speed_table, str(tmp_path / "t.nc"))
+    ours = to_wamit(zero_speed_table, str(tmp_path / "ours"), ulen=7.5)
+    ours3 = to_wamit(zero_speed_table, str(tmp_path / "ours_l1"), ulen=1.0)[1]  # Capytaine's .3 uses L = 1
+    with xr.open_dataset(str(tmp_path / "t.nc")) as f:
+        ds = merge_complex_values(f.load())
+    capytaine_wamit.export_wamit_1(ds, str(tmp_path / "c.1"), length_scale=7.5)
+    capytaine_wamit.export_wamit_3(ds, str(tmp_path / "c.3"))
+    rad, _ = read_wamit_1(ours[0])
+    rad_c, _ = read_wamit_1(str(tmp_path / "c.1"))
+    assert sorted(rad) == pytest.approx(sorted(rad_c), rel=1e-6)
+    for p in rad:
+        pc = min(rad_c, key=lambda q: abs(q - p))
+        for X, Xc in zip(rad[p], rad_c[pc]):
+            assert np.allclose(X, Xc, rtol=1e-5, atol=1e-6 * np.abs(Xc).max())
+    exc, exc_c = read_wamit_3(ours3), read_wamit_3(str(tmp_path / "c.3"), rel=1e-4)  # phase to 0.001 deg
+    assert len(exc) == len(exc_c)
+    for (p, b), F in exc.items():
+        key = min(exc_c, key=lambda k: abs(k[0] - p) + abs(k[1] - b))
+        assert abs(key[0] - p) < 1e-5 * p and abs(key[1] - b) < 1e-4
+        assert np.allclose(F, exc_c[key], rtol=1e-5, atol=1e-6 * np.abs(exc_c[key]).max())
