@@ -66,7 +66,7 @@ def table(small_table_path):
 @pytest.fixture(scope="module")
 def zero_speed_table(tmp_path_factory):
     """A tiny S-175 table at Fn = 0 (4 frequencies, 3 headings)."""
-    from hydro.hull import load_ship
+    from hydro.ship import load_ship
     from hydro.tables import build_tables, save_tables
 
     ship = load_ship("s175")
