@@ -395,7 +395,7 @@ def cmd_export(args, out=None):
     """Write a table file in another tool's format: NetCDF (Capytaine's layout), WEC-Sim BEMIO HDF5 or WAMIT .1/.3
     (docs/formats.md)."""
     from hydro.tables.export import FORMATS, export_tables, output_paths
-    from .tables import load_tables
+    from hydro.tables import load_tables
 
     out = out or sys.stdout
     if args.format not in FORMATS:
@@ -403,8 +403,9 @@ def cmd_export(args, out=None):
     if args.ulen is not None and args.format != "wamit":
         raise CliError("--ulen applies to --format wamit only")
     paths = output_paths(args.out, args.format)
-    if any(os.path.realpath(p) == os.path.realpath(args.tables) for p in paths):
-        raise CliError(f"--out {args.out!r} would overwrite the input table {args.tables!r}")
+    for path in paths:  # the files a format derives from --out (WAMIT: <stem>.1, <stem>.3) against the input
+        if os.path.realpath(path) == os.path.realpath(args.tables):
+            raise CliError(f"--out {args.out!r} writes {path!r}, the input --tables: refusing to overwrite an input")
     t = load_tables(args.tables)
     opts = {"ulen": args.ulen} if args.ulen is not None else {}
     for p in export_tables(t, args.out, args.format, drift_deg=args.drift, fn_index=args.fn_index, **opts):

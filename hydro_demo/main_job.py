@@ -50,7 +50,7 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
     if panels < 4:
         raise ValueError(f"--panels must be at least 4, got {panels}")
     os.makedirs(out_dir, exist_ok=True)
-    st = _Stages(out, 7)
+    st = _Stages(out, 10)
     result = {}
 
     st.start("semicircle against Ursell's multipole solution, the paper's Figs. 2-3")
@@ -131,6 +131,24 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
               f"{rs['replay_span_s']:.2f} s\n")
     st.done()
 
+    st.start("manoeuvring model (Son & Nomoto, S-175 loading): 10 deg turning circle and 10/10 zig-zag, calm water")
+    result["manoeuvres_calm"] = _manoeuvres_calm(out_dir, out)
+    st.done()
+
+    st.start("five-speed table for the steered ship (Fn 0.10-0.20, 16 lambda/L x 13 headings x 4 drift angles)")
+    ms_path = os.path.join(out_dir, "s175_five_speeds.npz")
+    lam_m = np.linspace(0.2, 3.0, 16)
+    om_m = np.sort(np.sqrt(2 * math.pi * sk.ship.g / (lam_m * sk.ship.lpp)))
+    save_tables(build_tables(sk.ship, list(FIVE_SPEEDS), om_m, np.arange(0.0, 180.0001, 15.0),
+                             roll_damping=roll_damping), ms_path)
+    out.write(f"wrote {ms_path}\n")
+    result["five_speed_tables"] = ms_path
+    st.done()
+
+    st.start("the steered ship in the demo sea: 10 deg turning circle and 10/10 zig-zag with the wave-frequency motion")
+    result["manoeuvres_waves"] = _manoeuvres_waves(ms_path, out_dir, out)
+    st.done()
+
     beam = rao_rows[rao_rows[:, 0] == 90.0]
     head = rao_rows[rao_rows[:, 0] == 0.0]
     cols = rao_columns()
@@ -168,3 +186,56 @@ def _simulation(tab_path, out_dir, out):
                              f"chi {d['chi_deg']:g} deg, drift {d['beta0_deg']:g} deg")
     out.write(f"wrote {csv_path} ({len(rows) - 1} steps of {d['dt']:g} s)\nwrote {png_path}\n")
     return {"csv": csv_path, "png": png_path}
+
+
+#: the Froude numbers of the steered ship's table: the speed loss of a hard turn (Fn 0.10) to the service speed
+FIVE_SPEEDS = (0.10, 0.125, 0.15, 0.175, 0.20)
+
+
+def _write_manoeuvre(res, stem, out_dir, out, columns=None, rows=None):
+    from hydro.io_utils import atomic_write_csv
+    from hydro.manoeuvring import plot_manoeuvre
+
+    csv_path = os.path.join(out_dir, stem + ".csv")
+    png_path = os.path.join(out_dir, stem + ".png")
+    atomic_write_csv(csv_path, columns or list(res.columns), rows if rows is not None else res.to_rows(),
+                     full_precision=True)
+    plot_manoeuvre(res, png_path)
+    figs = res.figures()
+    out.write(f"wrote {csv_path}\nwrote {png_path}\n")
+    keys = ("advance_m", "transfer_m", "tactical_diameter_m", "steady_turning_diameter_m", "steady_speed_m_s",
+            "steady_beta0_deg", "steady_heel_deg", "first_overshoot_deg", "second_overshoot_deg")
+    out.write("  " + ", ".join(f"{k} {figs[k]:.4g}" for k in keys if k in figs) + "\n")
+    return {"csv": csv_path, "png": png_path, "figures": figs}
+
+
+def _manoeuvres_calm(out_dir, out):
+    from hydro.manoeuvring import load_coefficients, loading_from_ship, turning_circle, zigzag
+    from hydro.ship import load_ship
+
+    ship = load_ship("s175")
+    coeffs = loading_from_ship(load_coefficients(ship.manoeuvring["coefficients"]), ship)
+    return {"turning_circle": _write_manoeuvre(turning_circle(coeffs, 10.0, 80.0, dt=0.1, duration=1200.0),
+                                               "s175_turning_circle_calm", out_dir, out),
+            "zigzag": _write_manoeuvre(zigzag(coeffs, 10.0, 10.0, 80.0, dt=0.1, duration=600.0),
+                                       "s175_zigzag_calm", out_dir, out)}
+
+
+def _manoeuvres_waves(tables_path, out_dir, out):
+    from hydro.coupled import WAVE_COLUMNS, SteeredShipSimulation, steered_manoeuvre
+    from hydro.timedomain.simulation import IrregularSeaSpec, relative_wave_direction
+
+    d = DEMO_SEA
+    result = {}
+    for kind, stem, duration in (("turning_circle", "s175_turning_circle_waves", 1200.0),
+                                 ("zigzag", "s175_zigzag_waves", 600.0)):
+        sim = SteeredShipSimulation.from_file(tables_path, dt=0.1, heading_deg=0.0, rpm=80.0)
+        sim.set_waves(IrregularSeaSpec(hs=d["hs"], tp=d["tp"], seed=d["seed"],
+                                       direction_deg=relative_wave_direction(0.0, d["chi_deg"])), ramp_s=d["ramp_s"])
+        sim.advance_to(d["ramp_s"] + 60.0)
+        res = steered_manoeuvre(sim, kind, 10.0, 10.0, duration)
+        rows = [r + tuple(map(float, w)) for r, w in zip(res.to_rows(), res.params["wave_rows"])]
+        result[kind] = _write_manoeuvre(res, stem, out_dir, out, list(res.columns) + list(WAVE_COLUMNS), rows)
+        for w in sim.warnings:
+            out.write(f"  note: {w}\n")
+    return result

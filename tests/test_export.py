@@ -459,11 +459,11 @@ def test_cli_refuses_missing_table_and_overwriting_the_input(small_table_path, t
     before = os.path.getmtime(small_table_path), os.path.getsize(small_table_path)
     rc, _, se = run(["export", "--tables", small_table_path, "--format", "netcdf", "--out", small_table_path],
                     capsys)
-    assert rc == 2 and "would overwrite the input table" in se
+    assert rc == 2 and "refusing to overwrite an input" in se
     os.symlink(small_table_path, str(tmp_path / "link.1"))  # wamit writes <stem>.1: a link to the input
     rc, _, se = run(["export", "--tables", str(tmp_path / "link.1"), "--format", "wamit", "--out",
                      str(tmp_path / "link")], capsys)
-    assert rc == 2 and "would overwrite the input table" in se
+    assert rc == 2 and "refusing to overwrite an input" in se
     assert (os.path.getmtime(small_table_path), os.path.getsize(small_table_path)) == before
 
 
