@@ -12,6 +12,16 @@ import numpy as np
 __all__ = ["main_job"]
 
 
+#: the headings of the demo's tables: 0 (head seas) to 180 deg (following) in steps of 15 deg
+HEADINGS = np.arange(0.0, 180.0001, 15.0)
+
+
+def _wave_frequencies(ship, n: int, lam_min: float = 0.2, lam_max: float = 3.0) -> np.ndarray:
+    """n wave frequencies [rad/s] of wavelengths lam_min..lam_max ship lengths (deep water), increasing."""
+    lam = np.linspace(lam_min, lam_max, n)
+    return np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
+
+
 class _Stages:
     """Progress lines: '[k/n] what ... (s)' as each stage starts and ends."""
 
@@ -84,9 +94,8 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
     st.done()
 
     st.start("S-175 drift table (40 lambda/L x 13 headings x 4 drift angles) and the paper's Figs. 6-15")
-    lam_t = np.linspace(0.2, 3.0, 40)  # down to 0.2: the time-domain demo sea keeps ~98 % of its energy
-    om_t = np.sort(np.sqrt(2 * math.pi * sk.ship.g / (lam_t * sk.ship.lpp)))
-    tab = build_tables(sk.ship, [0.15], om_t, np.arange(0.0, 180.0001, 15.0), roll_damping=roll_damping)
+    # lambda/L down to 0.2: the time-domain demo sea keeps ~98 % of its energy
+    tab = build_tables(sk.ship, [0.15], _wave_frequencies(sk.ship, 40), HEADINGS, roll_damping=roll_damping)
     tab_path = os.path.join(out_dir, "s175_fn015.npz")
     save_tables(tab, tab_path)
     out.write(f"wrote {tab_path}\n")
@@ -137,9 +146,7 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
 
     st.start("five-speed table for the steered ship (Fn 0.10-0.20, 16 lambda/L x 13 headings x 4 drift angles)")
     ms_path = os.path.join(out_dir, "s175_five_speeds.npz")
-    lam_m = np.linspace(0.2, 3.0, 16)
-    om_m = np.sort(np.sqrt(2 * math.pi * sk.ship.g / (lam_m * sk.ship.lpp)))
-    save_tables(build_tables(sk.ship, list(FIVE_SPEEDS), om_m, np.arange(0.0, 180.0001, 15.0),
+    save_tables(build_tables(sk.ship, list(FIVE_SPEEDS), _wave_frequencies(sk.ship, 16), HEADINGS,
                              roll_damping=roll_damping), ms_path)
     out.write(f"wrote {ms_path}\n")
     result["five_speed_tables"] = ms_path
