@@ -1,60 +1,149 @@
-"""The full S-175 drift table: 40 wave frequencies (lambda/L 0.3-3), 13 headings 0-180 deg, 5 drift angles, one Fn
-(goal: <= 10 s on the 2-core machine, linear or better in the number of headings).
+"""Table building for the S-175, as `hydro tables --ship s175 --fn 0.15` does it: 40 wave frequencies (lambda/L
+0.3-3), 13 headings 0-180 deg, 4 drift angles, Ikeda roll damping (goals on the 2-core machine: one table <= 5 s
+wall, a 5-speed table <= 20 s).
 
-Prints the total, its breakdown (2D radiation + O(tau) solves on the section grid; scattering + O(tau) scattering
-solves; strip integration and motions) and the speed-up from the worker processes.
-Run: .venv/bin/python bench/bench_tables.py
+Prints, with the machine load (os.getloadavg) before each measurement and the best of --repeat runs:
+  * wall and CPU time (this process + worker processes) of build_tables with all cores and with one worker;
+  * where the time goes: a cProfile of the single-worker build, own time summed per part (2D solves: Green
+    functions, least-squares factorisation and solves, drift problem, rest of the 2D solver; strip integration and
+    motions; Ikeda roll damping; other);
+  * the 5-speed table (Fn 0.05-0.25) unless --quick;
+  * the CPU time of the zero-drift 13-heading work (SectionDatabase without drift + Seakeeping.rao), and its ratio
+    to a PDStrip run of the same work when its CPU time is given with --pdstrip-cpu SECONDS (no PDStrip build is
+    shipped here; the absolute figure is printed in any case).
+Run: .venv/bin/python bench/bench_tables.py [--quick] [--repeat N] [--pdstrip-cpu S]
 """
 
+import argparse
+import cProfile
 import math
 import os
+import pstats
+import resource
 import time
 
 import numpy as np
 
 from hydro.ship import load_ship
-from hydro.strip.seakeeping import Seakeeping
 
 
-def run(workers, n_headings=13, verbose=True):
-    ship = load_ship("s175")
+def _cpu():
+    s = resource.getrusage(resource.RUSAGE_SELF)
+    c = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
+
+def _load():
+    return "load %.2f %.2f %.2f" % os.getloadavg()
+
+
+def wave_frequencies(ship):
     lam = np.linspace(0.3, 3.0, 40)
-    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
-    chi = np.radians(np.linspace(0, 180, n_headings))
-    grid = np.geomspace(0.05, 3.0, 96)
-    t0 = time.perf_counter()
-    sk = Seakeeping(ship, 0.15, omegas=grid, roll_damping="ikeda", drift=True, workers=workers)
-    t1 = time.perf_counter()
-    dm = sk.drift_model()
+    return np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
+
+
+def build(workers, fns=(0.15,), roll_damping="ikeda"):
+    from hydro.tables.table import build_tables
+
+    ship = load_ship("s175")
+    return build_tables(ship, list(fns), wave_frequencies(ship), np.arange(0.0, 180.0001, 15.0),
+                        roll_damping=roll_damping, workers=workers, progress=None)
+
+
+def timed(fn, repeat):
+    """(best wall, cpu of that run, result, load before it) over `repeat` runs."""
+    best = None
+    for _ in range(repeat):
+        load = _load()
+        c0, t0 = _cpu(), time.perf_counter()
+        r = fn()
+        wall, cpu = time.perf_counter() - t0, _cpu() - c0
+        if best is None or wall < best[0]:
+            best = (wall, cpu, r, load)
+    return best
+
+
+# parts of the profile: (label, predicate on (file, function name))
+_PARTS = [
+    ("2D: Green functions (green.py, special.py)", lambda f, n: f.endswith(("section/green.py", "section/special.py"))),
+    ("2D: least squares (scipy.linalg QR, triangular solves)", lambda f, n: "scipy/linalg" in f),
+    ("2D: drift problem (drift_problem.py)", lambda f, n: f.endswith("section/drift_problem.py")),
+    ("2D: rest of the section solver", lambda f, n: f.endswith(("section/solver.py", "section/geometry.py"))),
+    ("strip integration, motions, tables", lambda f, n: "/hydro/strip/" in f or "/hydro/tables/" in f),
+    ("Ikeda roll damping (roll_damping.py)", lambda f, n: f.endswith("ship/roll_damping.py")),
+]
+
+
+def profile_breakdown(workers=1):
+    pr = cProfile.Profile(time.process_time)  # CPU time: wall time on a loaded machine counts the others
+    pr.enable()
+    build(workers)
+    pr.disable()
+    st = pstats.Stats(pr)
+    total = sum(v[2] for v in st.stats.values())
+    parts = {label: 0.0 for label, _ in _PARTS}
+    parts["numpy/scipy/python called from the above (other)"] = 0.0
+    for (file, _line, name), (_cc, _nc, tt, _ct, callers) in st.stats.items():
+        for label, pred in _PARTS:
+            if pred(file, name):
+                parts[label] += tt
+                break
+        else:
+            parts["numpy/scipy/python called from the above (other)"] += tt
+    return total, parts, st
+
+
+def zero_drift_work(workers):
+    from hydro.strip.seakeeping import Seakeeping
+
+    ship = load_ship("s175")
+    omega = wave_frequencies(ship)
+    chi = np.radians(np.arange(0.0, 180.0001, 15.0))
     W, C = np.meshgrid(omega, chi)
-    t_sc = time.perf_counter()
-    F1, Ft, w = dm.excitation(W.ravel(), C.ravel())
-    t2 = time.perf_counter()
-    r = dm.motions(W.ravel(), C.ravel())  # (repeats the scattering: timed separately below)
-    t3 = time.perf_counter()
-    betas = np.radians([5.0, 0.0, -5.0, -10.0, -15.0])
-    xi = np.stack([r.xi(-sk.U * b) for b in betas])
-    t4 = time.perf_counter()
-    motions_only = (t3 - t2) - (t2 - t_sc)
-    total = (t1 - t0) + (t3 - t2) + (t4 - t3)
-    if verbose:
-        print(f"S-175 Fn 0.15: {omega.size} frequencies x {n_headings} headings x {betas.size} drift angles, "
-              f"workers = {workers}")
-        print(f"  2D radiation + O(tau) on the section grid : {t1 - t0:6.2f} s ({len(sk.database.panel_counts)} "
-              f"stations x {grid.size} frequencies)")
-        print(f"  scattering + O(tau) scattering solves     : {t2 - t_sc:6.2f} s")
-        print(f"  strip integration + motions (+ drifts)    : {motions_only + (t4 - t3):6.2f} s")
-        print(f"  total                                     : {total:6.2f} s   (goal <= 10 s)")
-    return total, xi
+    grid = np.geomspace(0.05, 3.0, 96)
+    sk = Seakeeping(ship, 0.15, omegas=grid, roll_damping="ikeda", workers=workers)
+    return sk.rao(W.ravel(), C.ravel())
 
 
 def main():
-    t2, xi2 = run(os.cpu_count())
-    t1, xi1 = run(1, verbose=False)
-    print(f"  single worker: {t1:.2f} s -> speed-up {t1 / t2:.2f}x with {os.cpu_count()} workers; "
-          f"identical results: {np.array_equal(xi1, xi2)}")
-    th = [run(os.cpu_count(), n, verbose=False)[0] for n in (4, 7, 13)]
-    print(f"  headings 4/7/13: {th[0]:.2f} / {th[1]:.2f} / {th[2]:.2f} s")
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="skip the 5-speed table")
+    ap.add_argument("--repeat", type=int, default=2, help="runs per measurement; the best is printed (default 2)")
+    ap.add_argument("--pdstrip-cpu", type=float, default=None,
+                    help="CPU seconds of PDStrip on the zero-drift work (S-175, Fn 0.15, 40 frequencies x 13 "
+                         "headings): prints the CPU ratio")
+    args = ap.parse_args()
+    nc = os.cpu_count()
+    print(f"S-175 table as `hydro tables --fn 0.15`: 40 frequencies x 13 headings x 4 drift angles, Ikeda roll "
+          f"damping; {nc} cores; best of {args.repeat}")
+    wall_n, cpu_n, t_n, load_n = timed(lambda: build(nc), args.repeat)
+    print(f"  build_tables, {nc} workers : {wall_n:6.2f} s wall, {cpu_n:6.2f} s CPU   (goal <= 5 s wall)  [{load_n}]")
+    wall_1, cpu_1, t_1, load_1 = timed(lambda: build(1), args.repeat)
+    same = all(np.array_equal(t_n[k], t_1[k]) for k in t_1 if k != "metadata")
+    print(f"  build_tables, 1 worker  : {wall_1:6.2f} s wall, {cpu_1:6.2f} s CPU   -> {wall_1 / wall_n:.2f}x with "
+          f"{nc} workers; identical arrays: {same}  [{load_1}]")
+    total, parts, st = profile_breakdown(1)
+    print(f"  where the time goes (cProfile of the 1-worker build, own CPU time per part; profiled total {total:.2f} s;"
+          f" the profiler inflates Python-level work):")
+    for label, v in sorted(parts.items(), key=lambda kv: -kv[1]):
+        print(f"    {label:52s} {v:6.2f} s  {100 * v / total:5.1f} %")
+    print("    top 8 functions by own time:")
+    rows = sorted(st.stats.items(), key=lambda kv: -kv[1][2])[:8]
+    for (file, line, name), (_cc, nc_, tt, ct, _c) in rows:
+        short = "/".join(file.split("/")[-2:])
+        print(f"      {tt:6.2f} s own, {ct:6.2f} s cum, {nc_:7d} calls  {short}:{line} {name}")
+    if not args.quick:
+        fns = (0.05, 0.10, 0.15, 0.20, 0.25)
+        wall5, cpu5, _, load5 = timed(lambda: build(nc, fns), 1)
+        print(f"  5 speeds (Fn 0.05-0.25), {nc} workers: {wall5:6.2f} s wall, {cpu5:6.2f} s CPU   (goal <= 20 s)  "
+              f"[{load5}]")
+    wz, cz, _, loadz = timed(lambda: zero_drift_work(1), args.repeat)
+    print(f"  zero-drift 13-heading work (radiation database + scattering + motions), 1 worker: {wz:.2f} s wall, "
+          f"{cz:.2f} s CPU  [{loadz}]")
+    if args.pdstrip_cpu:
+        print(f"    PDStrip {args.pdstrip_cpu:.2f} s CPU -> {args.pdstrip_cpu / cz:.1f}x less CPU here (goal >= 10x)")
+    else:
+        print("    PDStrip CPU ratio: no PDStrip figure given (--pdstrip-cpu SECONDS)")
 
 
 if __name__ == "__main__":

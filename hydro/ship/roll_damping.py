@@ -39,6 +39,7 @@ transcriptions, which disagree in places, and every disputed term was settled by
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
@@ -433,9 +434,17 @@ def eddy_quadratic_coefficient(ship: RollDampingShip, sections: Sequence[RollSec
     B_E2 = (1/2) rho sum_i d_i^4 C_R,i dx_i ([I78] sectional form integrated along the hull, [H81])."""
     tot = 0.0
     for sec in sections:
-        cr = eddy_coefficient(sec.half_breadth, sec.draft, sec.sigma, ship.og, sec.radius)
+        cr = _eddy_coefficient_cached(sec.half_breadth, sec.draft, sec.sigma, ship.og, sec.radius)
         tot += sec.draft ** 4 * cr * sec.dx
     return 0.5 * ship.rho * tot
+
+
+@functools.lru_cache(maxsize=8192)
+def _eddy_coefficient_cached(half_breadth, draft, sigma, og, radius):
+    """eddy_coefficient memoised on its (float) arguments: C_R is a property of the section alone, not of the roll
+    frequency, and an equivalent-linear damping per encounter frequency would otherwise repeat the Lewis-form
+    search (a bisection over the contour's validity) at every station for every frequency."""
+    return eddy_coefficient(half_breadth, draft, sigma, og, radius)
 
 
 def eddy_speed_factor(omega: float, speed: float, lpp: float) -> float:
