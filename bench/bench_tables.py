@@ -133,9 +133,9 @@ def main():
         short = "/".join(file.split("/")[-2:])
         print(f"      {tt:6.2f} s own, {ct:6.2f} s cum, {nc_:7d} calls  {short}:{line} {name}")
     if not args.quick:
-        fns = (0.05, 0.10, 0.15, 0.20, 0.25)
+        fns = (0.0, 0.05, 0.10, 0.15, 0.20)
         wall5, cpu5, _, load5 = timed(lambda: build(nc, fns), 1)
-        print(f"  5 speeds (Fn 0.05-0.25), {nc} workers: {wall5:6.2f} s wall, {cpu5:6.2f} s CPU   (goal <= 20 s)  "
+        print(f"  5 speeds (Fn 0-0.20), {nc} workers: {wall5:6.2f} s wall, {cpu5:6.2f} s CPU   (goal <= 20 s)  "
               f"[{load5}]")
     wz, cz, _, loadz = timed(lambda: zero_drift_work(1), args.repeat)
     print(f"  zero-drift 13-heading work (radiation database + scattering + motions), 1 worker: {wz:.2f} s wall, "

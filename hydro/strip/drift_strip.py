@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hydro.strip import kernels
 from hydro.strip.motions import RigidBody, mass_matrix
 from hydro.section.solver import SectionSolver
 from hydro.strip.strip_theory import (_FORCE_MAP, SectionDatabase, check_encounter_range, following_sea_map, parallel_map,
@@ -189,27 +190,18 @@ class DriftStripModel:
         idx, wts = lagrange_stencil(db.omegas, omega_e0)
         n = omega_e0.size
         wet = db._wet
-        jobs_per_section = []
-        # which waves each grid frequency must solve: wave m needs grid points idx[m]
-        needs = {}
-        for m in range(n):
-            for k in idx[m]:
-                needs.setdefault(int(k), []).append(m)
-        waves_k = {k: np.c_[nu[ms], nu0[ms]] for k, ms in needs.items()}
-        for si, sec in enumerate(wet):
-            jobs_per_section.append((db.sections.contours[sec], db.panel_counts[si], db.omegas, db.rho, db.g,
-                                     db.roll_centre_z, waves_k))
-        results = parallel_map(_scatter_section, jobs_per_section, self.workers)
+        # which waves each grid frequency must solve: wave m needs grid points idx[m] (kernels.stencil_needs)
+        needs = kernels.stencil_needs(idx, wts)
+        results = kernels.stored_scattering(db, needs, nu, nu0)  # solved with the database (tables), if stored
+        if results is None:
+            waves_k = {k: np.c_[nu[ms], nu0[ms]] for k, (ms, _w) in needs.items()}
+            jobs_per_section = [(db.sections.contours[sec], db.panel_counts[si], db.omegas, db.rho, db.g,
+                                 db.roll_centre_z, waves_k) for si, sec in enumerate(wet)]
+            results = parallel_map(_scatter_section, jobs_per_section, self.workers)
         out = [np.zeros((n, self.x.size, 3), complex) for _ in range(5)]
         for sec, res in zip(wet, results):
-            for k, ms in needs.items():
-                vals = res[k]
-                pos = {m: p for p, m in enumerate(ms)}
-                for m in ms:
-                    wgt = wts[m, list(idx[m]).index(k)]
-                    p = pos[m]
-                    for q in range(5):
-                        out[q][m, sec] += wgt * vals[q][p]
+            for q, acc in enumerate(kernels.accumulate_stencil(needs, res, n)):
+                out[q][:, sec] = acc
         # the Froude-Krylov force uses the wave frequency: the solver's i w rho int phi_I n used the grid w_k
         return out
 

@@ -47,6 +47,7 @@ class Seakeeping:
     refine_kxx: bool = True
     drift: bool = False
     database: SectionDatabase | None = None
+    scattering_waves: dict | None = None  # scattering problems solved with the database (hydro.strip.kernels)
 
     def __post_init__(self):
         if not (math.isfinite(self.fn) and -0.5 <= self.fn <= 0.6):
@@ -67,7 +68,8 @@ class Seakeeping:
             if self.omegas is None:
                 self.omegas = default_frequency_grid(ship)
             self.database = SectionDatabase(self.sections, self.omegas, rho=ship.rho, g=ship.g,
-                                            workers=self.workers, drift=self.drift)
+                                            workers=self.workers, drift=self.drift,
+                                            scattering_waves=self.scattering_waves)
         self.U = self.fn * math.sqrt(ship.g * ship.lpp)
         self.model = StripModel(self.database, self.U)
         self.C = ship.restoring_matrix(self.origin)[1:, 1:]

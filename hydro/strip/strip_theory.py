@@ -185,6 +185,7 @@ class SectionDatabase:
     workers: int | None = None
     drift: bool = False
     panel_counts: list = field(default_factory=list)
+    scattering_waves: dict | None = None  # {grid index: (n, 2) (nu, nu0)}: scattering solved in the same pass (kernels)
 
     def __post_init__(self):
         self.omegas = np.asarray(self.omegas, float)
@@ -200,7 +201,17 @@ class SectionDatabase:
             self.panel_counts.append(n)
             jobs.append((c, n, self.omegas, self.rho, self.g, self.roll_centre_z, self.drift))
         workers = self.workers if self.workers is not None else (os.cpu_count() or 1)
-        results = parallel_map(_solve_section, jobs, workers)
+        self.scattering_store = None
+        if self.drift and self.scattering_waves:
+            from hydro.strip import kernels
+
+            both = parallel_map(kernels.solve_section_with_scattering,
+                                [j + (self.scattering_waves,) for j in jobs], workers)
+            results = [r for r, _ in both]
+            self.scattering_store = {int(k): {kk: (w, parts, kernels.make_lookup(w)) for kk, (w, parts) in sc.items()}
+                                     for k, (_, sc) in zip(wet, both)}
+        else:
+            results = parallel_map(_solve_section, jobs, workers)
         ns = self.sections.x.size
         nw = self.omegas.size
         self.added_mass = np.zeros((ns, nw, 3, 3))

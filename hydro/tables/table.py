@@ -92,11 +92,18 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
     Z_cur = np.zeros((nf, grid.size, 5, 5), complex)
     A_inf = np.zeros((nf, 5, 5))
     # one section database (radiation + O(tau) radiation) on the wide grid serves all speeds
-    _progress(0, 1, "2D sections (radiation, drift)", progress)
-    sk0 = Seakeeping(ship, float(fns[0]), omegas=grid, roll_damping=roll_damping, workers=workers, drift=True)
-    db = sk0.database
-    _progress(1, 1, "2D sections (radiation, drift)", progress)
     W, CH = np.meshgrid(omega, np.radians(chi_deg))
+    # the scattering problems of every speed are solved in the same 2D pass as the radiation (hydro.strip.kernels)
+    from hydro.strip.drift_strip import lagrange_stencil
+    from hydro.strip.kernels import table_scattering_waves
+
+    waves = table_scattering_waves(grid, [float(fn) * math.sqrt(g * ship.lpp) for fn in fns], W.ravel(), CH.ravel(),
+                                   g, lagrange_stencil)
+    _progress(0, 1, "2D sections (radiation, scattering, drift)", progress)
+    sk0 = Seakeeping(ship, float(fns[0]), omegas=grid, roll_damping=roll_damping, workers=workers, drift=True,
+                     scattering_waves=waves)
+    db = sk0.database
+    _progress(1, 1, "2D sections (radiation, scattering, drift)", progress)
     for f, fn in enumerate(fns):
         sk = sk0 if f == 0 else Seakeeping(ship, float(fn), roll_damping=roll_damping, workers=workers, drift=True,
                                            database=db)
