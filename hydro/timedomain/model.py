@@ -23,11 +23,11 @@ configuration). Cost per step is independent of the run length and memory is con
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.signal import lfilter  # imported here, not in run(): scipy.signal's first import takes ~0.3 s
 
 from hydro.timedomain.memory import build_memory, hold_discretisation
 
@@ -95,6 +95,25 @@ def _phasor_powers(z: np.ndarray, m: int) -> np.ndarray:
         np.cumprod(A[1:], axis=0, out=A[1:])          # z^(K q)
     P = (A[:, None, :] * B[None, :, :]).reshape(nq * K, z.size)
     return P[1:m + 1]
+
+
+@functools.lru_cache(maxsize=1)
+def _blas_controller():
+    """One threadpoolctl controller per process (creating one scans the loaded libraries, ~2 ms)."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
+def _diagonal_recursion(lam: np.ndarray, y0: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Y[n] = lam Y[n-1] + w[n] (elementwise in the modes), Y[-1] = y0, for n = 0..m-1: (m, n_modes); one vector
+    operation over all modes per step (a first-order filter per mode costs a call per mode and chunk)."""
+    Y = np.empty(w.shape, complex)
+    prev = np.asarray(y0, complex)
+    for n, wn in enumerate(w):
+        prev = lam * prev + wn
+        Y[n] = prev
+    return Y
 
 
 class _Excitation:
@@ -174,6 +193,7 @@ class ShipMotionModel:
         self._components = None
         self._sea = None
         self._force_cache = self._gain_cache = None
+        self._steady = self._elevation = None
         self._initial = dict(heading_deg=heading_deg, beta0_deg=beta0_deg, north=north, east=east)
         self.reset()
 
@@ -286,6 +306,7 @@ class ShipMotionModel:
         """Wave components (hydro.timedomain.waves.WaveComponents, earth frame, 'comes from' compass directions) or None."""
         self._force_cache = None
         self._gain_cache = None
+        self._steady = self._elevation = None
         if components is not None and len(components) > 0:
             self._exc = _Excitation(self.tables, self.fn_index, np.asarray(components.omega, float))
             self._components = components
@@ -389,6 +410,8 @@ class ShipMotionModel:
         return self.outputs()
 
     def _advance(self, h, Phi, G0, G1):
+        if Phi is self.Phi and self._advance_steady():
+            return
         vn, ve = self._course_velocity()
         if self._components is not None:
             self._phase = self._phase + h * (self._components.omega + vn * self._k_cos + ve * self._k_sin)
@@ -399,10 +422,67 @@ class ShipMotionModel:
         self.state = Phi @ self.state + G0 @ self._F_prev + G1 @ F
         self._F_prev = F
 
+    _RESYNC_STEPS = 256  # steps between exact re-evaluations of the phasors e^{i theta_k} of the steady step
+
+    def _advance_steady(self) -> bool:
+        """One step of dt when the sea state's gains are constant (no ramp or fade running at the new time): the
+        same step as the general path, with the per-configuration constants (heading, drift, sea state, Phi) kept
+        in `_steady`: the phasor rotations e^{i dt dtheta_k}, the gain-weighted forces [a_k F_k | a_k] (force and
+        wave elevation from one product) and [Phi | G0 | G1]. The phasors z_k = e^{i theta_k} are advanced by
+        multiplication and recomputed from the phases every _RESYNC_STEPS steps and whenever the phases were
+        changed elsewhere (rounding of the products stays ~_RESYNC_STEPS eps). Returns False (nothing done) when
+        the general path must take the step."""
+        c = self._components
+        t_new = self.t + self.dt
+        if c is not None and self._sea is not None and not t_new >= self._sea.steady_after:
+            return False
+        key = (self.heading, self.beta0, id(c), id(self.Phi), id(self._sea))
+        st = self._steady
+        if st is None or st["key"] != key:
+            vn, ve = self._course_velocity()
+            st = {"key": key, "refs": (c, self.Phi, self._sea),  # held: the ids in the key stay unique
+                  "vn": vn, "ve": ve, "W": np.hstack([self.Phi, self.G0, self.G1]),
+                  "x": np.zeros(self.Phi.shape[0] + 10)}
+            if c is not None:
+                st["dtheta"] = self.dt * (c.omega + vn * self._k_cos + ve * self._k_sin)
+                st["rot"] = np.exp(1j * st["dtheta"])
+                amp = self._amplitudes(t_new)
+                st["CF"] = np.concatenate([amp[:, None] * self._component_forces(), amp[:, None]], axis=1)
+                st["phase_ref"] = None
+            self._steady = st
+        h = self.dt
+        vn, ve = st["vn"], st["ve"]
+        if c is not None:
+            if self._phase is not st["phase_ref"] or st["n"] >= self._RESYNC_STEPS:
+                self._phase = self._phase + st["dtheta"]
+                st["z"] = np.exp(1j * self._phase)
+                st["n"] = 0
+            else:
+                self._phase += st["dtheta"]
+                st["z"] *= st["rot"]
+                st["n"] += 1
+            st["phase_ref"] = self._phase
+            y = (st["z"] @ st["CF"]).real
+            F = y[:5]
+            self._elevation = (t_new, float(y[5]))
+        else:
+            F = np.zeros(5)
+        self.north += vn * h
+        self.east += ve * h
+        self.t = t_new
+        x = st["x"]
+        n = self.state.size
+        x[:n] = self.state
+        x[n:n + 5] = self._F_prev
+        x[n + 5:] = F
+        self.state = st["W"] @ x
+        self._F_prev = F
+        return True
+
     def run(self, n: int, chunk: int = 1024) -> dict:
         """Advance n steps with the inputs held constant, vectorised over time (same result as n calls of step(),
         to rounding): the excitation of all steps of a chunk at once, and the linear recursion in modal form
-        (one first-order recursive filter per eigenvalue of Phi). Returns arrays t (n,), motions (n, 5),
+        (a diagonal recursion over the eigenvalues of Phi, one vector operation per step). Returns arrays t (n,), motions (n, 5),
         velocities (n, 5), north, east (n,) of the mean course and wave_elevation (n,)."""
         if self._modal is None:  # ill-conditioned modal basis: plain stepping
             out = {k: [] for k in ("t", "motions", "velocities", "north", "east", "wave_elevation")}
@@ -415,6 +495,10 @@ class ShipMotionModel:
                 out["east"].append(self.east)
                 out["wave_elevation"].append(self.wave_elevation())
             return {k: np.array(v) for k, v in out.items()}
+        with _blas_controller().limit(limits=1, user_api="blas"):  # small matrices: threads cost more than they save
+            return self._run_modal(n, chunk)
+
+    def _run_modal(self, n: int, chunk: int) -> dict:
         lam, V, Vinv = self._modal
         vn, ve = self._course_velocity()
         c = self._components
@@ -425,6 +509,7 @@ class ShipMotionModel:
             Fk = self._component_forces()
             dth = self.dt * (c.omega + c.wavenumber * (vn * np.cos(c.direction) + ve * np.sin(c.direction)))
         y = Vinv @ self.state
+        G0m, G1m = Vinv @ self.G0, Vinv @ self.G1
         done = 0
         while done < n:
             m = min(chunk, n - done)
@@ -434,18 +519,23 @@ class ShipMotionModel:
                 # e^{i theta_k(n)} = e^{i theta_k(0)} (e^{i dtheta_k})^n, the powers n = 1..m from two short
                 # tables (_phasor_powers), restarted exactly from the phase at every chunk
                 R = _phasor_powers(np.exp(1j * dth), m)
-                R *= np.exp(1j * self._phase)[None, :] * self._amplitudes(t)
-                F = np.real(R @ Fk)
-                elev = R.real.sum(axis=1)
+                z0 = np.exp(1j * self._phase)
+                if self._sea is None or t[0] >= self._sea.steady_after:
+                    # constant gains: amplitudes and start phasors folded into the (n_components, 6) right factor
+                    a = z0 * self._amplitudes(t[-1])
+                    y6 = np.real(R @ np.concatenate([a[:, None] * Fk, a[:, None]], axis=1))
+                    F, elev = y6[:, :5], y6[:, 5]
+                else:
+                    R *= z0[None, :] * self._amplitudes(t)
+                    F = np.real(R @ Fk)
+                    elev = R.real.sum(axis=1)
                 self._phase = self._phase + m * dth
             else:
                 F = np.zeros((m, 5))
                 elev = np.zeros(m)
             Fprev = np.vstack([self._F_prev[None, :], F[:-1]])
-            w = (Fprev @ self.G0.T + F @ self.G1.T) @ Vinv.T  # (m, n_states) modal inputs
-            Y = np.empty_like(w)
-            for i, li in enumerate(lam):
-                Y[:, i], _ = lfilter([1.0], [1.0, -li], w[:, i], zi=np.array([li * y[i]]))
+            w = Fprev @ G0m.T + F @ G1m.T  # (m, n_states) modal inputs
+            Y = _diagonal_recursion(lam, y, w)
             y = Y[-1].copy()
             S = np.real(Y @ V[:10].T)  # positions and velocities only
             sl = slice(done, done + m)
@@ -466,6 +556,8 @@ class ShipMotionModel:
     def wave_elevation(self) -> float:
         if self._components is None:
             return 0.0
+        if self._elevation is not None and self._elevation[0] == self.t and self._phase is self._steady["phase_ref"]:
+            return self._elevation[1]  # computed with the force of the last steady step
         return float(np.sum(self._amplitudes(self.t) * np.cos(self._phase)))
 
     def outputs(self) -> ModelOutputs:
