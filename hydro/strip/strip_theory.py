@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import os
 from concurrent.futures import ProcessPoolExecutor
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -140,9 +141,17 @@ def single_blas_thread():
     threadpool_limits(1)
 
 
+# a map(fn, jobs) that replaces the worker processes (hydro.batch.distributed_map: a Dask cluster), or None
+JOB_MAP: ContextVar = ContextVar("hydro_job_map", default=None)
+
+
 def parallel_map(fn, jobs, workers):
     """map(fn, jobs) in worker processes (order preserved, so results do not depend on the worker count), with one
-    BLAS thread per process; serial (still single-threaded BLAS) for workers <= 1."""
+    BLAS thread per process; serial (still single-threaded BLAS) for workers <= 1; on the mapper of JOB_MAP when
+    one is set (hydro.batch)."""
+    mapper = JOB_MAP.get()
+    if mapper is not None:
+        return list(mapper(fn, jobs))
     if workers > 1 and len(jobs) > 1:
         with ProcessPoolExecutor(max_workers=workers, initializer=single_blas_thread) as ex:
             return list(ex.map(fn, jobs))
