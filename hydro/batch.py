@@ -51,7 +51,8 @@ def dask_client(client=None, address: str | None = None, n_workers: int | None =
             c.close()
         return
     n = n_workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                           dashboard_address=":0")  # any free port: several clusters may run
     c = Client(cluster)
     try:
         yield c
@@ -154,17 +155,14 @@ def run_case(table, case: MonteCarloCase, duration: float, dt: float = 0.05, ram
              fn_index: int = 0, keep_series: bool = False) -> dict:
     """One run: the table (a file path, or the file's bytes), the sea state of `case` ramped up over ramp_s
     seconds, `duration` seconds after the ramp (ShipMotionModel.run). Returns the motions' standard deviation and
-    largest |value| per mode (sway, heave, roll, pitch, yaw) and of the wave elevation after the ramp, and the
+    largest |value| per mode (hydro.constants.MODES) and of the wave elevation after the ramp, and the
     time series when keep_series."""
-    from hydro.timedomain.simulation import IrregularSeaSpec, ShipSimulation
+    from hydro.timedomain.simulation import ShipSimulation
 
     path = _table_path(table)
     sim = ShipSimulation.from_file(path, dt=dt, fn_index=fn_index, heading_deg=case.heading_deg,
                                    beta0_deg=case.beta0_deg)
-    spec = IrregularSeaSpec(hs=case.hs, tp=case.tp, direction_deg=case.direction_deg, spectrum=case.spectrum,
-                            gamma=case.gamma, spreading_s=case.spreading_s, n_frequencies=case.n_frequencies,
-                            n_directions=case.n_directions, seed=case.seed)
-    sim.set_waves(spec, ramp_s=ramp_s)
+    sim.set_waves(_spec(case), ramp_s=ramp_s)
     skip = int(round(ramp_s / dt))
     n = skip + int(round(duration / dt))
     res = sim.model.run(n)
@@ -172,6 +170,14 @@ def run_case(table, case: MonteCarloCase, duration: float, dt: float = 0.05, ram
     if keep_series:
         out["series"] = res
     return out
+
+
+def _spec(case: MonteCarloCase):
+    from hydro.timedomain.simulation import IrregularSeaSpec
+
+    return IrregularSeaSpec(hs=case.hs, tp=case.tp, direction_deg=case.direction_deg, spectrum=case.spectrum,
+                            gamma=case.gamma, spreading_s=case.spreading_s, n_frequencies=case.n_frequencies,
+                            n_directions=case.n_directions, seed=case.seed)
 
 
 _TABLE_FILES: dict = {}
@@ -217,9 +223,18 @@ def run_batch(table_path: str, cases, duration: float, dt: float = 0.05, ramp_s:
             raise ValueError(f"run_batch: {name} must be a positive number of seconds, got {v!r}")
     if not (isinstance(ramp_s, (int, float)) and math.isfinite(ramp_s) and ramp_s >= 0):
         raise ValueError(f"run_batch: ramp_s must be a non-negative number of seconds, got {ramp_s!r}")
+    from hydro.timedomain.simulation import InputError, ShipSimulation
+
     t = load_tables(table_path)  # TableError names the file
     if not 0 <= int(fn_index) < t.fn.size:
         raise ValueError(f"run_batch: fn_index {fn_index} outside the table's {t.fn.size} Froude number(s)")
+    sim = ShipSimulation.from_file(table_path, dt=dt, fn_index=int(fn_index))  # memory fit cached per table
+    for i, c in enumerate(cases):  # the table's drift and period ranges, the steepness limit
+        try:
+            sim.check_drift(c.beta0_deg)
+            sim.check_waves(_spec(c))
+        except InputError as exc:
+            raise ValueError(f"case {i}: {exc}") from None
     kw = dict(duration=float(duration), dt=float(dt), ramp_s=float(ramp_s), fn_index=int(fn_index),
               keep_series=bool(keep_series))
     if serial:

@@ -693,6 +693,26 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, help="output .npz file")
     t.set_defaults(func=cmd_tables)
 
+    bt = sub.add_parser("batch", help="Monte-Carlo batch of time-domain runs on Dask (local cluster or --scheduler)",
+                        description=cmd_batch.__doc__)
+    bt.add_argument("--tables", required=True, help="table file from hydro tables")
+    bt.add_argument("--hs", type=float, required=True, help="significant wave height [m]")
+    bt.add_argument("--tp", type=float, required=True, help="peak period [s] (JONSWAP)")
+    bt.add_argument("--direction", default="0", help="compass directions the waves come from [deg] (list)")
+    bt.add_argument("--spreading", type=float, default=0.0, help="cos-2s spreading exponent (0: long-crested)")
+    bt.add_argument("--n-frequencies", type=int, default=100, help="wave frequencies per run (default 100)")
+    bt.add_argument("--drift", dest="drift_angles", default="0", help="drift angles beta0 [deg] (list)")
+    bt.add_argument("--heading", dest="heading_deg", type=float, default=0.0, help="heading [deg from north]")
+    bt.add_argument("--seeds", default="1:10:1", help="random seeds, 'a,b' or 'start:stop:step' (default 1..10)")
+    bt.add_argument("--duration", type=float, default=3600.0, help="simulated seconds after the ramp (default 3600)")
+    bt.add_argument("--dt", type=float, default=0.05, help="time step [s] (default 0.05)")
+    bt.add_argument("--ramp", type=float, default=30.0, help="ramp-up of the sea [s], left out of the statistics")
+    bt.add_argument("--scheduler", default=None, help="Dask scheduler address (default: a local cluster)")
+    bt.add_argument("--workers", type=int, default=None, help="local cluster workers (default: all cores)")
+    bt.add_argument("--serial", action="store_true", help="run in this process (no cluster)")
+    bt.add_argument("--out", help="CSV output file (default: standard output)")
+    bt.set_defaults(func=cmd_batch)
+
     f = sub.add_parser("figures", help="regenerate the paper's figures (PNG + CSV)", description=cmd_figures.__doc__)
     f.add_argument("--out", default="out/figures", help="output directory (default out/figures)")
     f.add_argument("--only", default=None, help="comma-separated figure numbers (default: all available)")
@@ -721,6 +741,38 @@ def build_parser() -> argparse.ArgumentParser:
     fb.add_argument("--out", default="ShipMotions.fmu", help="FMU file to write (default ShipMotions.fmu)")
     fb.set_defaults(func=cmd_fmu_build)
     return p
+
+
+def cmd_batch(args, out=None):
+    """Monte-Carlo batch of irregular-sea time-domain runs on Dask distributed (hydro.batch): one run per
+    (direction, drift, seed); a CSV row per run with the standard deviation and the largest |value| of each motion
+    and of the wave elevation after the ramp. A local cluster unless --scheduler is given; --serial runs here."""
+    from hydro.batch import MonteCarloCase, run_batch
+    from hydro.constants import MODES
+
+    out = out or sys.stdout
+    dirs = parse_float_list(args.direction, "--direction")
+    drifts = parse_float_list(args.drift_angles, "--drift")
+    seeds = parse_float_list(args.seeds, "--seeds")
+    if np.any(seeds < 0) or np.any(seeds != np.round(seeds)):
+        raise CliError("--seeds: non-negative integers expected")
+    if args.workers is not None and args.workers < 1:
+        raise CliError(f"--workers must be at least 1, got {args.workers}")
+    cases = [MonteCarloCase(hs=args.hs, tp=args.tp, direction_deg=float(d), seed=int(s), spreading_s=args.spreading,
+                            heading_deg=args.heading_deg, beta0_deg=float(b), n_frequencies=args.n_frequencies)
+             for d in dirs for b in drifts for s in seeds]
+    res = run_batch(args.tables, cases, duration=args.duration, dt=args.dt, ramp_s=args.ramp,
+                    address=args.scheduler, n_workers=args.workers, serial=args.serial)
+    cols = ["direction_deg", "drift_deg", "seed"] + [f"{k}_{m}" for k in ("std", "max") for m in MODES] + [
+        "elevation_std", "elevation_max"]
+    rows = [[r["case"]["direction_deg"], r["case"]["beta0_deg"], r["case"]["seed"], *r["std"], *r["max_abs"],
+             r["elevation_std"], r["elevation_max_abs"]] for r in res]
+    if args.out:
+        atomic_write_csv(args.out, cols, rows)
+        out.write(f"wrote {args.out} ({len(rows)} runs)\n")
+    else:
+        write_csv(rows, cols, out)
+    return 0
 
 
 def main(argv=None) -> int:

@@ -62,6 +62,9 @@ def test_monte_carlo_batch_on_the_cluster_equals_the_serial_batch(client, small_
     (MonteCarloCase(hs=2.0, tp=float("nan")), "tp must be a finite number"),
     (MonteCarloCase(hs=2.0, tp=8.0, seed=-3), "seed must be a non-negative integer"),
     (MonteCarloCase(hs=2.0, tp=8.0, spectrum="bretschneider"), "spectrum must be"),
+    (MonteCarloCase(hs=2.0, tp=8.0, beta0_deg=30.0), "drift angle beta0 = 30"),
+    (MonteCarloCase(hs=2.0, tp=60.0), "peak period 60 s outside the table's range"),
+    (MonteCarloCase(hs=14.0, tp=8.0), "steeper than breaking"),
 ])
 def test_bad_cases_are_refused_before_submission(case, match, small_table_path):
     with pytest.raises(ValueError, match=f"case 1: .*{match}"):
@@ -77,3 +80,33 @@ def test_bad_table_and_durations_are_refused(tmp_path, small_table_path):
         run_batch(small_table_path, [MonteCarloCase(hs=1.0, tp=8.0)], duration=-1.0, address="tcp://0.0.0.0:1")
     with pytest.raises(ValueError, match="no cases"):
         run_batch(small_table_path, [], duration=10.0)
+
+
+def test_cli_batch_writes_the_batch_statistics(client, small_table_path, tmp_path):
+    """hydro batch --serial writes one row per (direction, drift, seed) with the statistics run_batch gives on the
+    cluster (the CLI's own cluster path is run_batch with an address or a local cluster)."""
+    from hydro.cli import main
+
+    out = tmp_path / "batch.csv"
+    assert main(["batch", "--tables", small_table_path, "--hs", "2.5", "--tp", "9", "--direction", "0,120",
+                 "--seeds", "1,2", "--duration", "60", "--dt", "0.1", "--ramp", "10", "--n-frequencies", "20",
+                 "--serial", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert text.splitlines()[0].startswith("direction_deg,drift_deg,seed,std_sway,")
+    rows = np.loadtxt(out, delimiter=",", skiprows=1)
+    cases = [MonteCarloCase(hs=2.5, tp=9.0, direction_deg=d, seed=s, n_frequencies=20) for d in (0.0, 120.0)
+             for s in (1, 2)]
+    res = run_batch(small_table_path, cases, duration=60.0, dt=0.1, ramp_s=10.0, client=client)
+    expected = np.array([[r["case"]["direction_deg"], r["case"]["beta0_deg"], r["case"]["seed"], *r["std"],
+                          *r["max_abs"], r["elevation_std"], r["elevation_max_abs"]] for r in res])
+    assert rows.shape == expected.shape == (4, 15) and np.all(expected[:, 3:] > 0)
+    assert np.allclose(rows, expected, rtol=1e-7, atol=0)  # the CSV keeps 8 significant digits
+
+
+def test_cli_batch_refuses_bad_input(small_table_path, capsys):
+    from hydro.cli import main
+
+    assert main(["batch", "--tables", small_table_path, "--hs", "2", "--tp", "9", "--drift", "40", "--serial"]) == 2
+    assert "hydro: error: case 0: drift angle beta0 = 40" in capsys.readouterr().err
+    assert main(["batch", "--tables", small_table_path, "--hs", "2", "--tp", "9", "--seeds", "1.5"]) == 2
+    assert "--seeds" in capsys.readouterr().err
