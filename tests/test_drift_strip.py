@@ -14,8 +14,8 @@ DRIFTS = (5.0, 0.0, -5.0, -10.0)
 
 
 @pytest.fixture(scope="module")
-def sk():
-    return Seakeeping(load_ship("s175"), 0.15, roll_damping="ikeda", drift=True)
+def sk(s175_database):
+    return Seakeeping(load_ship("s175"), 0.15, roll_damping="ikeda", drift=True, database=s175_database)
 
 
 @pytest.fixture(scope="module")

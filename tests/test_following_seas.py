@@ -16,8 +16,8 @@ FN = 0.3  # U = 12.4 m/s: g/U = 0.79 rad/s, following waves shorter than lambda/
 
 
 @pytest.fixture(scope="module")
-def sk():
-    return Seakeeping(load_ship("s175"), FN, roll_damping="critical", drift=True)
+def sk(s175_database):
+    return Seakeeping(load_ship("s175"), FN, roll_damping="critical", drift=True, database=s175_database)
 
 
 @pytest.fixture(scope="module")

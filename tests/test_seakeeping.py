@@ -10,8 +10,9 @@ from hydro.strip.seakeeping import Seakeeping
 
 
 @pytest.fixture(scope="module")
-def s175():
-    return Seakeeping(load_ship("s175"), 0.15, roll_damping="critical", roll_damping_fraction=0.05)
+def s175(s175_database):
+    return Seakeeping(load_ship("s175"), 0.15, roll_damping="critical", roll_damping_fraction=0.05,
+                      database=s175_database)
 
 
 def _omega(sk, lam_over_l):
@@ -61,7 +62,7 @@ def test_beam_sea_roll_peak_near_the_natural_period(s175):
 
 def test_speed_terms_matter(s175):
     """Forward speed changes the head-sea pitch response (the U terms of the strip theory are active)."""
-    sk0 = Seakeeping(s175.ship, 0.0, roll_damping="none")
+    sk0 = Seakeeping(s175.ship, 0.0, roll_damping="none", database=s175.database)
     w = _omega(s175, [1.2])
     assert abs(abs(sk0.rao(w, 0.0).xi[0, 3]) / abs(s175.rao(w, 0.0).xi[0, 3]) - 1) > 0.05
 
@@ -71,10 +72,10 @@ def test_bad_froude_number():
         Seakeeping(load_ship("s175"), float("nan"))
 
 
-def test_ikeda_default_gives_a_roll_peak_near_17_2_s():
+def test_ikeda_default_gives_a_roll_peak_near_17_2_s(s175_database):
     """With the default viscous roll damping (Ikeda, 5 deg) the S-175 at Fn 0.15 has its beam-sea roll
     peak within 2 % of T_phi = 17.2 s and a finite peak (damping ratio 1-5 % of critical)."""
-    sk = Seakeeping(load_ship("s175"), 0.15)
+    sk = Seakeeping(load_ship("s175"), 0.15, database=s175_database)
     lam = np.linspace(1.5, 3.5, 161) * sk.ship.lpp
     om = np.sqrt(2 * math.pi * sk.ship.g / lam)
     r = sk.rao(om, math.pi / 2).nondimensional_amplitudes()
