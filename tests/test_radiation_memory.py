@@ -166,12 +166,12 @@ MATTER = [("heave", "heave"), ("pitch", "pitch"), ("heave", "pitch"), ("pitch", 
 
 
 @pytest.fixture(scope="module")
-def s175():
-    from hydro.ship import load_ship
-    from hydro.tables.table import build_tables
+def s175(small_table_path):
+    # the radiation grid of the S-175 at Fn 0.15 (omega_grid, A_grid, B_grid, A_inf depend on the speed and the
+    # grid only, not on the table's wave frequencies or headings): the session table's
+    from hydro.tables.table import load_tables
 
-    d = build_tables(load_ship("s175"), [0.15], np.array([0.4, 0.8]), [0.0, 90.0], roll_damping="critical",
-                     progress=None)
+    d = load_tables(small_table_path).arrays
     w, A, B = d["omega_grid"], d["A_grid"][0], d["B_grid"][0]
     est = estimate_infinite_frequency(w, A, B, A_inf_hint=d["A_inf"][0])
     ss = fit_state_space(w, A, B, est.A_inf, est.B_inf, D=est.D, t_max=est.t_max, tail=est.tail)
