@@ -179,6 +179,7 @@ def dense_tables(tmp_path_factory):
     return load_tables(str(p))
 
 
+@pytest.mark.slow
 def test_irregular_sea_statistics_match_the_spectral_prediction(dense_tables):
     """A 3-hour long-crested beam sea (JONSWAP Hs 3 m, Tp 12 s, 120 components within the table's frequencies):
     the standard deviations of heave and roll equal sqrt(sum a_k^2 |xi(omega_k)|^2 / 2) with the tables' RAO
@@ -207,6 +208,7 @@ def test_irregular_sea_statistics_match_the_spectral_prediction(dense_tables):
         assert abs(q[:, j].std() / pred[j] - 1) < 0.05, (j, q[:, j].std(), pred[j])
 
 
+@pytest.mark.slow
 def test_short_crested_sea_statistics_match_the_spectral_prediction(dense_tables):
     """A 3-hour short-crested beam sea (JONSWAP Hs 3 m, Tp 12 s, cos-2s spreading s = 8 about 90 deg from port,
     40 frequencies x 9 directions): the standard deviations of heave and roll equal
