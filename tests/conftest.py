@@ -31,7 +31,7 @@ def small_table_path(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def s175_database():
-    """The S-175 section database on the default frequency grid, with the drift problem: built once per session and
+    """The S-175 section database on the default frequency grid, with the drift problem: built once per test session and
     shared by the tests that build a Seakeeping of the S-175 on that grid (a database depends on the hull and the
     grid only, not on the speed or the roll damping; a drift database serves zero-drift models as well)."""
     from hydro.ship import load_ship

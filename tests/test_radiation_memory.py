@@ -168,7 +168,7 @@ MATTER = [("heave", "heave"), ("pitch", "pitch"), ("heave", "pitch"), ("pitch", 
 @pytest.fixture(scope="module")
 def s175(small_table_path):
     # the radiation grid of the S-175 at Fn 0.15 (omega_grid, A_grid, B_grid, A_inf depend on the speed and the
-    # grid only, not on the table's wave frequencies or headings): the session table's
+    # grid only, not on the table's wave frequencies or headings): those of the small_table_path fixture
     from hydro.tables.table import load_tables
 
     d = load_tables(small_table_path).arrays
