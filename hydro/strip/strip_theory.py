@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import os
 from concurrent.futures import ProcessPoolExecutor
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -140,9 +141,17 @@ def single_blas_thread():
     threadpool_limits(1)
 
 
+# a map(fn, jobs) that replaces the worker processes (hydro.batch.distributed_map: a Dask cluster), or None
+JOB_MAP: ContextVar = ContextVar("hydro_job_map", default=None)
+
+
 def parallel_map(fn, jobs, workers):
     """map(fn, jobs) in worker processes (order preserved, so results do not depend on the worker count), with one
-    BLAS thread per process; serial (still single-threaded BLAS) for workers <= 1."""
+    BLAS thread per process; serial (still single-threaded BLAS) for workers <= 1; on the mapper of JOB_MAP when
+    one is set (hydro.batch)."""
+    mapper = JOB_MAP.get()
+    if mapper is not None:
+        return list(mapper(fn, jobs))
     if workers > 1 and len(jobs) > 1:
         with ProcessPoolExecutor(max_workers=workers, initializer=single_blas_thread) as ex:
             return list(ex.map(fn, jobs))
@@ -185,6 +194,7 @@ class SectionDatabase:
     workers: int | None = None
     drift: bool = False
     panel_counts: list = field(default_factory=list)
+    scattering_waves: dict | None = None  # {grid index: (n, 2) (nu, nu0)}: scattering solved in the same pass (kernels)
 
     def __post_init__(self):
         self.omegas = np.asarray(self.omegas, float)
@@ -200,7 +210,17 @@ class SectionDatabase:
             self.panel_counts.append(n)
             jobs.append((c, n, self.omegas, self.rho, self.g, self.roll_centre_z, self.drift))
         workers = self.workers if self.workers is not None else (os.cpu_count() or 1)
-        results = parallel_map(_solve_section, jobs, workers)
+        self.scattering_store = None
+        if self.drift and self.scattering_waves:
+            from hydro.strip import kernels
+
+            both = parallel_map(kernels.solve_section_with_scattering,
+                                [j + (self.scattering_waves,) for j in jobs], workers)
+            results = [r for r, _ in both]
+            self.scattering_store = {int(k): {kk: (w, parts, kernels.make_lookup(w)) for kk, (w, parts) in sc.items()}
+                                     for k, (_, sc) in zip(wet, both)}
+        else:
+            results = parallel_map(_solve_section, jobs, workers)
         ns = self.sections.x.size
         nw = self.omegas.size
         self.added_mass = np.zeros((ns, nw, 3, 3))
