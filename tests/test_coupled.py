@@ -283,3 +283,28 @@ def test_block_run_equals_step_by_step_when_the_block_is_one_step(steered):
     (xa, qa), (xb, qb) = go(False), go(True)
     assert np.allclose(xa, xb, rtol=0, atol=1e-9 * np.abs(xa).max())
     assert np.max(np.abs(qa - qb)) <= 1e-6 * np.abs(qa).max()
+
+
+def test_a_speed_change_at_constant_heading_moves_the_wave_phases(steered):
+    """The course speed is part of every cached step configuration: a straight acceleration (heading and drift
+    constant) changes the encounter frequency the seakeeping model sees exactly as a fresh model at that speed."""
+    from hydro.timedomain.model import ShipMotionModel
+
+    sim = _fresh(steered)
+    base = sim.wave_models[1]
+    m = base.model
+    ref = ShipMotionModel(m.tables, m.memory, dt=m.dt, fn_index=1)
+    wave = base.check_waves(RegularWaveSpec(1.0, 10.0, direction_deg=270.0))
+    m.set_sea_state_with_ramp(wave)
+    ref.set_sea_state_with_ramp(wave)
+    for k in range(200):  # steady steps at the table speed, then at 1.2 times it
+        m.advance_to(0.1 * (k + 1), outputs=False)
+        ref.advance_to(0.1 * (k + 1), outputs=False)
+    m.set_course(0.0, 0.0, 1.2 * m.U)
+    ref.set_course(0.0, 0.0, 1.2 * m.U)
+    ref._steady = None  # the reference starts its cache afresh
+    for k in range(200, 400):
+        m.advance_to(0.1 * (k + 1), outputs=False)
+        ref.advance_to(0.1 * (k + 1), outputs=False)
+    assert np.allclose(m._phase, ref._phase, rtol=0, atol=1e-9)
+    assert m.north == pytest.approx(ref.north, rel=1e-12)

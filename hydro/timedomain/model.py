@@ -470,7 +470,7 @@ class ShipMotionModel:
         t_new = self.t + self.dt
         if c is not None and self._sea is not None and not t_new >= self._sea.steady_after:
             return False
-        key = (self.heading, self.beta0, id(c), id(self.Phi), id(self._sea))
+        key = (self.heading, self.beta0, self.course_speed, id(c), id(self.Phi), id(self._sea))
         st = self._steady
         if st is None or st["key"] != key:
             vn, ve = self._course_velocity()
