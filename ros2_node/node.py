@@ -42,13 +42,14 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 
 try:  # /tf on the wire only with the real type; without it the transforms go to the MCAP log only
     from tf2_msgs.msg import TFMessage
 except ImportError:
     TFMessage = None
 
+from hydro.coupled import SteeredShipSimulation
 from hydro.timedomain.frames import ned_to_enu
 from hydro.timedomain.simulation import (
     InputError,
@@ -65,6 +66,7 @@ __all__ = ["ShipMotionNode", "NodeConfigError", "main", "run_demo", "spec_to_jso
 
 NODE_NAME = "ship_motion"
 WAVE_KINDS = ("none", "regular", "jonswap", "pm")
+STEERING_MODES = ("cmd_velocity", "rudder")
 EVENTS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -74,6 +76,13 @@ TF_TYPE = "tf2_msgs/msg/TFMessage"
 # name, default, run time changeable, range (or None), meaning: the one list the node declares and --help prints
 PARAMETERS = (
     ("tables", "", False, None, "table file (.npz, hydro tables) of the ship: required; a regular file"),
+    ("steering", "cmd_velocity", False, None, "input: cmd_velocity (~/cmd_velocity: the body velocity of your own "
+                                              "manoeuvring model) | rudder (~/cmd_rudder, ~/cmd_propeller_rpm "
+                                              "drive the built-in manoeuvring model)"),
+    ("coefficients", "container_son_nomoto", False, None, "steering:=rudder: manoeuvring coefficient set (built-in "
+                                                          "name or TOML file)"),
+    ("rpm", 0.0, False, (0.0, 10000.0), "steering:=rudder: initial shaft speed [rpm], 0 = the straight run at the "
+                                        "table's (middle) speed"),
     ("rate_hz", 50.0, False, (0.1, 1000.0), "publishing rate [Hz]"),
     ("dt", 0.05, False, (1e-3, 1.0), "model time step [s]"),
     ("frame_id", "odom", False, None, "world-fixed ENU frame (REP 105)"),
@@ -112,7 +121,9 @@ def help_text() -> str:
     lines = ["usage: ship-motion-node --ros-args -p tables:=FILE.npz [-p NAME:=VALUE ...]",
              "",
              "ROS 2 node publishing the motions of a drifting ship in waves (~/odom, ~/pose, ~/imu, "
-             "~/wave_elevation, ~/events; /tf to the MCAP log), subscribing ~/cmd_velocity; logs to MCAP.",
+             "~/wave_elevation, ~/events; /tf to the MCAP log), subscribing ~/cmd_velocity, or with "
+             "steering:=rudder ~/cmd_rudder and ~/cmd_propeller_rpm (and publishing ~/rudder_angle, ~/shaft_rpm, "
+             "~/speed, ~/drift_angle); logs to MCAP.",
              "Float parameters need a float literal (rate_hz:=50.0). Unknown parameter names are refused.",
              "",
              "parameters (name, type, default, run time changeable, meaning):"]
@@ -190,7 +201,8 @@ class ShipMotionNode(Node):
             elif isinstance(default, int):
                 desc = _int(meaning, *rng)
             else:
-                desc = _str(meaning, read_only=ro, additional="|".join(WAVE_KINDS) if name == "waves.kind" else "")
+                choices = {"waves.kind": WAVE_KINDS, "steering": STEERING_MODES}.get(name, ())
+                desc = _str(meaning, read_only=ro, additional="|".join(choices))
             self.declare_parameter(name, default, desc)
         self._declared = [n for n in self.list_parameters([], 0).names if n != "use_sim_time"]
         p = self._params()
@@ -209,6 +221,12 @@ class ShipMotionNode(Node):
                 close = difflib.get_close_matches(name, self._declared, n=1)
                 hints.append(f"{name!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
             raise NodeConfigError(f"unknown parameter(s) {', '.join(hints)}: see ship-motion-node --help")
+        if p["steering"] not in STEERING_MODES:
+            raise NodeConfigError(f"steering must be one of {', '.join(STEERING_MODES)}, got {p['steering']!r}")
+        self.steered = p["steering"] == "rudder"
+        if self.steered and p["drift_deg"] != 0.0:
+            raise NodeConfigError("drift_deg is the manoeuvring model's with steering:=rudder (it follows from the "
+                                  "rudder and the propeller): leave it at 0.0")
         if not p["tables"]:
             raise NodeConfigError("parameter 'tables' (path of a hydro table file, .npz) is required: "
                                   "--ros-args -p tables:=FILE.npz")
@@ -225,16 +243,31 @@ class ShipMotionNode(Node):
         self.get_logger().info(f"loading {p['tables']} and fitting the fluid memory (the first time for a table "
                                f"takes a few seconds)...")
         t_load = time.perf_counter()
+        self.log = None
+        self._model_warnings = []   # the library's warnings before the log is open (sent at the start)
         try:
-            self.sim = ShipSimulation.from_file(p["tables"], dt=p["dt"], heading_deg=p["heading_deg"],
-                                                beta0_deg=p["drift_deg"])
+            if self.steered:   # the manoeuvring model gives U, beta0 and heading to the seakeeping model
+                self.sim = SteeredShipSimulation.from_file(p["tables"], coefficients=p["coefficients"], dt=p["dt"],
+                                                           heading_deg=p["heading_deg"], rpm=p["rpm"] or None,
+                                                           on_warning=self._on_model_warning)
+                self._check_waves = self.sim.wave_models[0].check_waves
+                n_states = sum(s.memory.n_states for s in self.sim.wave_models)
+            else:
+                self.sim = ShipSimulation.from_file(p["tables"], dt=p["dt"], heading_deg=p["heading_deg"],
+                                                    beta0_deg=p["drift_deg"])
+                self._check_waves = self.sim.check_waves
+                n_states = self.sim.memory.n_states
             self.waves, self.ramp_s = self._wave_spec(p), p["waves.ramp_s"]
             self.sim.set_waves(self.waves, ramp_s=self.ramp_s)
-        except (ValueError, OSError) as exc:   # InputError and hydro.tables.table.TableError are ValueErrors
+        except (ValueError, OSError) as exc:   # InputError, TableError and CoefficientError are ValueErrors
             raise NodeConfigError(str(exc)) from None
-        self.get_logger().info(f"model ready in {time.perf_counter() - t_load:.1f} s "
-                               f"({self.sim.memory.n_states} memory states)")
-        self.speed = float(self.sim.tables.speed[self.sim.fn_index])
+        self.get_logger().info(f"model ready in {time.perf_counter() - t_load:.1f} s ({n_states} memory states)")
+        if self.steered:
+            self.speed = float(self.sim.outputs().speed)   # the initial straight run's
+            self.last_outputs = self.sim.outputs()
+        else:
+            self.speed = float(self.sim.tables.speed[self.sim.fn_index])
+            self.last_outputs = None
         self.heading_deg, self.drift_deg, self.yaw_rate = p["heading_deg"], p["drift_deg"], 0.0
         self.heading_target = None  # a heading_deg change being turned to [deg]
         self.turn_rate = 0.0        # ENU yaw rate of the mean course over the last grid interval [rad/s]
@@ -257,6 +290,7 @@ class ShipMotionNode(Node):
         except OSError as exc:
             raise NodeConfigError(f"cannot write the MCAP log {path!r}: {exc.strerror}") from None
         self.mcap_path = path
+        self.commands_received = collections.Counter()   # actuator commands received (valid or not), per topic
 
         # ---------------------------------------------------------------- publishers, subscription
         self.odom_pub = self.create_publisher(Odometry, "~/odom", 10)
@@ -266,16 +300,25 @@ class ShipMotionNode(Node):
         self.imu_pub = self.create_publisher(Imu, "~/imu", 10)
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10) if self.ftrt else None
         self.tf_pub = self.create_publisher(TFMessage, "/tf", 100) if TFMessage is not None else None
-        self.cmd_sub = self.create_subscription(TwistStamped, "~/cmd_velocity", self._guard(self.on_cmd_velocity),
-                                                10, raw=True)
+        if self.steered:   # the actuator commands and state: std_msgs/Float64 each (units: README)
+            self.cmd_subs = {name: self.create_subscription(Float64, f"~/{name}", self._guard(callback), 10, raw=True)
+                             for name, callback in (("cmd_rudder", self.on_cmd_rudder),
+                                                    ("cmd_propeller_rpm", self.on_cmd_propeller_rpm))}
+            self.actuator_pubs = {name: self.create_publisher(Float64, f"~/{name}", 10)
+                                  for name in ("rudder_angle", "shaft_rpm", "speed", "drift_angle")}
+        else:
+            self.cmd_subs = {"cmd_velocity": self.create_subscription(
+                TwistStamped, "~/cmd_velocity", self._guard(self.on_cmd_velocity), 10, raw=True)}
+            self.actuator_pubs = {}
         self.add_on_set_parameters_callback(self._guard(self.on_set_parameters, rejected=SetParametersResult(
             successful=False, reason="internal error while validating (logged); nothing changed")))
         self._channels = {pub: self.log.channel(pub.topic_name, type_name(pub.msg_type))
                           for pub in (self.odom_pub, self.pose_pub, self.imu_pub, self.wave_pub, self.events_pub)
-                          + ((self.clock_pub,) if self.clock_pub else ())}
+                          + ((self.clock_pub,) if self.clock_pub else ()) + tuple(self.actuator_pubs.values())}
         self._tf_channel = self.log.channel("/tf", TF_TYPE)
         self._tf_serialize = serializer(TF_TYPE)
-        self._cmd_channel = self.log.channel(self.cmd_sub.topic_name, type_name(TwistStamped))
+        self._cmd_channels = {name: self.log.channel(sub.topic_name, type_name(sub.msg_type))
+                              for name, sub in self.cmd_subs.items()}
         self._odom, self._pose, self._wave, self._imu = Odometry(), PoseStamped(), PointStamped(), Imu()
         self._tf = TransformStamped()
         self._odom.header.frame_id = self._pose.header.frame_id = self._wave.header.frame_id = self.frame_id
@@ -341,9 +384,13 @@ class ShipMotionNode(Node):
         try:
             if any(n.startswith("waves.") for n in names):
                 spec = self._wave_spec(new)
-                self.sim.check_waves(spec)
+                self._check_waves(spec)
                 if spec != self._pending.get("waves", (self.waves,))[0]:  # (a new ramp_s alone: for the next)
                     pending["waves"] = (spec, float(new["waves.ramp_s"]))
+            if self.steered and names & {"drift_deg", "heading_deg"}:
+                raise InputError("with steering:=rudder the heading and the drift angle follow from the rudder and "
+                                 "propeller commands (~/cmd_rudder, ~/cmd_propeller_rpm); heading_deg is the "
+                                 "initial heading only")
             if "drift_deg" in names:
                 self.sim.check_drift(new["drift_deg"])
                 pending["drift"] = float(new["drift_deg"])
@@ -366,7 +413,7 @@ class ShipMotionNode(Node):
     def on_cmd_velocity(self, data: bytes):
         """The manoeuvring model's low-frequency body velocity (FLU): beta0 = atan2(v, u), yaw rate angular.z.
         linear.z, angular.x and angular.y are ignored (no commanded heave, roll or pitch), but must be finite."""
-        self.log.write(self._cmd_channel, data, self._now_ns())
+        self.log.write(self._cmd_channels["cmd_velocity"], data, self._now_ns())
         try:
             msg = deserialize_message(data, TwistStamped)
         except Exception as exc:  # noqa: BLE001 - malformed CDR
@@ -394,9 +441,44 @@ class ShipMotionNode(Node):
         self._pending.update(drift=beta, yaw_rate=float(r))
         self._pending.pop("heading", None)   # the command's turn replaces a heading change not yet applied
 
-    def _reject(self, reason: str):
-        self.get_logger().warning(f"cmd_velocity ignored (last good input kept): {reason}", throttle_duration_sec=1.0)
-        self._event({"event": "rejected_input", "source": "cmd_velocity", "reason": reason})
+    def on_cmd_rudder(self, data: bytes):
+        """steering:=rudder: rudder-angle command [rad, + turns to starboard], std_msgs/Float64."""
+        self._actuator_command(data, "cmd_rudder", "rudder", 0)
+
+    def on_cmd_propeller_rpm(self, data: bytes):
+        """steering:=rudder: shaft-speed command [rpm, >= 0], std_msgs/Float64."""
+        self._actuator_command(data, "cmd_propeller_rpm", "rpm", 1)
+
+    def _actuator_command(self, data: bytes, topic: str, key: str, index: int):
+        """Log, decode and check a command with the manoeuvring model's own check (finite; rpm >= 0); queue it for
+        the next tick. Values beyond the actuator limits are accepted: the library's actuator models saturate them."""
+        self.log.write(self._cmd_channels[topic], data, self._now_ns())
+        self.commands_received[topic] += 1
+        try:
+            value = deserialize_message(data, Float64).data
+        except Exception as exc:  # noqa: BLE001 - malformed CDR
+            self._reject(f"undecodable message ({type(exc).__name__})", topic)
+            return
+        command = list(self.sim.command)
+        command[index] = value
+        try:
+            self.sim.manoeuvring.check_command(command)
+        except ValueError as exc:
+            self._reject(str(exc), topic)
+            return
+        self._pending[key] = float(value)
+
+    def _on_model_warning(self, message: str):
+        """The library's warnings (speed or drift angle outside the table: clamped coefficients) -> log and events."""
+        if self.log is None:
+            self._model_warnings.append(message)
+            return
+        self.get_logger().warning(message)
+        self._event({"event": "model_warning", "message": message})
+
+    def _reject(self, reason: str, source: str = "cmd_velocity"):
+        self.get_logger().warning(f"{source} ignored (last good input kept): {reason}", throttle_duration_sec=1.0)
+        self._event({"event": "rejected_input", "source": source, "reason": reason})
 
     # ------------------------------------------------------------------ time
     def _stamp_ns(self, k: int) -> int:
@@ -414,7 +496,18 @@ class ShipMotionNode(Node):
                      "waves": spec_to_json(self.waves), "ramp_s": self.ramp_s, "speed": self.speed,
                      "max_drift_deg": self.sim.max_drift_deg, "faster_than_real_time": self.ftrt,
                      "max_turn_rate_deg_s": math.degrees(self.max_turn_rate),
-                     "frame_id": self.frame_id, "child_frame_id": self.child_frame_id})
+                     "frame_id": self.frame_id, "child_frame_id": self.child_frame_id,
+                     "steering": "rudder" if self.steered else "cmd_velocity"})
+        if self.steered:
+            m = self.sim.manoeuvring
+            self._event({"event": "steering", "k": 0, "coefficients": m.coeffs.name,
+                         "rudder_command": float(self.sim.command[0]), "rpm_command": float(self.sim.command[1]),
+                         "rudder_max_deg": math.degrees(m.actuators.rudder_max),
+                         "rudder_rate_max_deg_s": math.degrees(m.actuators.rudder_rate_max),
+                         "shaft_max_rpm": m.actuators.shaft_max_rpm, "table_speeds": self.sim.speeds.tolist()})
+        for message in self._model_warnings:
+            self._on_model_warning(message)
+        self._model_warnings.clear()
 
     def on_timer(self):
         """Real time (the node's clock, sim time with use_sim_time): the grid tick nearest to now."""
@@ -459,7 +552,8 @@ class ShipMotionNode(Node):
                 self._k = k
                 self._publish(out, self._stamp_ns(k))
                 self._apply_pending(k)
-            self._turn()
+            if not self.steered:
+                self._turn()
         self._k = k
         if self.k_end is not None and k >= self.k_end:
             self.stop("duration")
@@ -501,7 +595,13 @@ class ShipMotionNode(Node):
             if "heading" in pend:   # turned to at max_turn_rate from now on; the commanded yaw rate ends
                 self.heading_target = ev["heading_target_deg"] = pend["heading"] % 360.0
                 self.yaw_rate = 0.0
-        except InputError as exc:  # validated before: should not happen
+            if "rudder" in pend:
+                self.sim.set_rudder(pend["rudder"])
+                ev["rudder_command"] = pend["rudder"]
+            if "rpm" in pend:
+                self.sim.set_rpm(pend["rpm"])
+                ev["rpm_command"] = pend["rpm"]
+        except ValueError as exc:  # validated before: should not happen
             self.get_logger().warning(f"input not applied: {exc}")
             ev["error"] = str(exc)
         self._event(ev)
@@ -516,8 +616,12 @@ class ShipMotionNode(Node):
         self.log.write(self._channels[pub], data, now, now if stamp_ns is None else stamp_ns)
 
     def _publish(self, o, stamp_ns: int):
+        self.last_outputs = o
         e = ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
-        imu = self.sim.imu(turn_rate=-self.turn_rate, outputs=o)   # the model's NED turn sense
+        if self.steered:   # o.r is the manoeuvring yaw rate + the wave-frequency one; no specific force (README)
+            imu = None
+        else:
+            imu = self.sim.imu(turn_rate=-self.turn_rate, outputs=o)   # the model's NED turn sense
         st = _stamp(stamp_ns)
         if self.clock_pub is not None:
             self._send(self.clock_pub, ClockMsg(clock=st), stamp_ns)
@@ -528,13 +632,17 @@ class ShipMotionNode(Node):
         ori.x, ori.y, ori.z, ori.w = e.orientation
         lin, ang = od.twist.twist.linear, od.twist.twist.angular
         lin.x, lin.y, lin.z = e.linear_velocity
-        ang.x, ang.y, ang.z = imu.angular_velocity   # wave-induced rates + the mean-course turn
+        ang.x, ang.y, ang.z = e.angular_velocity if imu is None else imu.angular_velocity  # incl. the turn
         ps.pose = od.pose.pose
         wv.point.x, wv.point.y, wv.point.z = e.position[0], e.position[1], float(o.wave_elevation)
         im.orientation = od.pose.pose.orientation
         im.angular_velocity = od.twist.twist.angular
         a = im.linear_acceleration
-        a.x, a.y, a.z = imu.linear_acceleration
+        if imu is None:   # sensor_msgs/Imu: covariance element 0 = -1 marks a quantity not provided
+            a.x = a.y = a.z = 0.0
+            im.linear_acceleration_covariance[0] = -1.0
+        else:
+            a.x, a.y, a.z = imu.linear_acceleration
         t, r = tf.transform.translation, tf.transform.rotation
         t.x, t.y, t.z = e.position
         r.x, r.y, r.z, r.w = e.orientation
@@ -549,10 +657,24 @@ class ShipMotionNode(Node):
         else:
             data = self._tf_serialize({"transforms": [tf]})
         self.log.write(self._tf_channel, data, self._now_ns(), stamp_ns)
+        if self.actuator_pubs:
+            for name, value in (("rudder_angle", o.rudder_angle), ("shaft_rpm", o.shaft_rpm), ("speed", o.speed),
+                                ("drift_angle", o.drift_angle)):
+                self._send(self.actuator_pubs[name], Float64(data=float(value)), stamp_ns)
 
     def _event(self, d: dict):
         d.setdefault("k", self._k)
         self._send(self.events_pub, String(data=json.dumps(d)))
+
+    def step(self) -> bool:
+        """Faster than real time with the caller as the clock (its timer cancelled; run_autopilot_demo): the next
+        tick. Returns whether the node is still running."""
+        if self.start_ns is None:
+            self._start(time.time_ns())
+            self._wall0 = time.monotonic()
+        if not self.finished:
+            self.tick(self._k + 1)
+        return not self.finished
 
     def timer_lateness_ms(self) -> dict:
         """Real-time mode: p50, p99 and max of |timer callback time - nominal tick time| [ms] (the node's own
