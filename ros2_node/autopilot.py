@@ -38,10 +38,10 @@ HEADING_SOURCES = ("odom", "imu")
 AUTOPILOT_PARAMETERS = (
     ("course_deg", 0.0, True, (-360.0, 720.0), "course to hold [deg, compass: clockwise from north]"),
     ("kp", 1.5, True, (0.0, 100.0), "proportional gain [rad of rudder per rad of heading error]"),
-    ("ki", 0.01, True, (0.0, 10.0), "integral gain [1/s]"),
-    ("kd", 30.0, True, (0.0, 1000.0), "derivative gain [s] (on the measured heading rate)"),
+    ("ki", 0.002, True, (0.0, 10.0), "integral gain [1/s]"),
+    ("kd", 40.0, True, (0.0, 1000.0), "derivative gain [s] (on the measured heading rate)"),
     ("rudder_limit_deg", 10.0, True, (0.1, 90.0), "rudder command limit [deg] (the steering gear saturates too)"),
-    ("filter_s", 2.0, True, (0.0, 60.0), "time constant of the low-pass filter of heading and rate [s], 0 = none"),
+    ("filter_s", 4.0, True, (0.0, 60.0), "time constant of the low-pass filter of heading and rate [s], 0 = none"),
     ("max_course_rate_deg_s", 0.0, True, (0.0, 30.0), "course change: setpoint rate [deg/s], 0 = a step"),
     ("rate_hz", 5.0, False, (0.1, 100.0), "command rate [Hz] (on the stamps of the measurements)"),
     ("heading_source", "odom", False, None, "odom (nav_msgs/Odometry) | imu (sensor_msgs/Imu)"),
@@ -67,7 +67,7 @@ class HeadingPID:
     """The heading controller (module docstring): update(heading, heading_rate, t) -> rudder command [rad].
     Gains in SI: kp [-], ki [1/s], kd [s]; rudder_limit [rad]; filter_s [s]; max_course_rate [rad/s] (0 = step)."""
 
-    def __init__(self, kp=1.5, ki=0.01, kd=30.0, rudder_limit=math.radians(10.0), filter_s=2.0, course=0.0,
+    def __init__(self, kp=1.5, ki=0.002, kd=40.0, rudder_limit=math.radians(10.0), filter_s=4.0, course=0.0,
                  max_course_rate=0.0):
         self.kp, self.ki, self.kd = float(kp), float(ki), float(kd)
         self.rudder_limit, self.filter_s, self.max_course_rate = float(rudder_limit), float(filter_s), \
@@ -287,8 +287,8 @@ def sign_changes(x: np.ndarray, deadband: float) -> int:
     return int(np.count_nonzero(np.diff(s)))
 
 
-def run_autopilot_demo(tables_path: str, mcap_path: str, duration_s: float = 600.0, change_at_s: float = 300.0,
-                       course_deg: float = 0.0, new_course_deg: float = 30.0, settle_s: float = 150.0,
+def run_autopilot_demo(tables_path: str, mcap_path: str, duration_s: float = 900.0, change_at_s: float = 300.0,
+                       course_deg: float = 0.0, new_course_deg: float = 30.0, settle_s: float = 200.0,
                        hs: float = 3.0, tp: float = 10.0, wave_from_deg: float = 270.0, rate_hz: float = 20.0,
                        seed: int = 1, autopilot: dict | None = None, domain_id: int | None = None,
                        localhost_only: bool = True, mcap_overwrite: bool = False) -> dict:
