@@ -11,8 +11,9 @@ terms are second order). The error e = wrap(psi_set - psi) lies in [-pi, pi): th
 
     delta_c = sat(kp e + ki I - kd dpsi/dt, +-rudder_limit),     I = integral of e dt
 
-with the derivative on the measured rate (a course change does not kick the rudder), both measurements through a
-first-order low-pass filter of time constant filter_s (the wave-frequency yaw: less rudder activity), anti-windup
+with the derivative on the measured rate (a course change does not kick the rudder), both measurements through
+filter_order (default 2) first-order low-pass stages of time constant filter_s in cascade (the wave-frequency yaw:
+less rudder activity; each stage x_f += dt/(filter_s + dt) (x - x_f), on the circle for the heading), anti-windup
 by conditional integration (I is not integrated while the output is saturated and e would drive it further), and an
 optional course-change rate limit (the setpoint moves towards course_deg at max_course_rate_deg_s). Parameters and
 topics: ros2_node/README.md.
@@ -41,7 +42,8 @@ AUTOPILOT_PARAMETERS = (
     ("ki", 0.002, True, (0.0, 10.0), "integral gain [1/s]"),
     ("kd", 40.0, True, (0.0, 1000.0), "derivative gain [s] (on the measured heading rate)"),
     ("rudder_limit_deg", 10.0, True, (0.1, 90.0), "rudder command limit [deg] (the steering gear saturates too)"),
-    ("filter_s", 4.0, True, (0.0, 60.0), "time constant of the low-pass filter of heading and rate [s], 0 = none"),
+    ("filter_s", 4.0, True, (0.0, 60.0), "time constant of each low-pass stage on heading and rate [s], 0 = none"),
+    ("filter_order", 2, False, (1, 2), "low-pass stages in cascade (1 or 2)"),
     ("max_course_rate_deg_s", 0.0, True, (0.0, 30.0), "course change: setpoint rate [deg/s], 0 = a step"),
     ("rate_hz", 5.0, False, (0.1, 100.0), "command rate [Hz] (on the stamps of the measurements)"),
     ("heading_source", "odom", False, None, "odom (nav_msgs/Odometry) | imu (sensor_msgs/Imu)"),
@@ -65,20 +67,25 @@ def compass_heading_from_quaternion(x: float, y: float, z: float, w: float) -> f
 
 class HeadingPID:
     """The heading controller (module docstring): update(heading, heading_rate, t) -> rudder command [rad].
-    Gains in SI: kp [-], ki [1/s], kd [s]; rudder_limit [rad]; filter_s [s]; max_course_rate [rad/s] (0 = step)."""
+    Gains in SI: kp [-], ki [1/s], kd [s]; rudder_limit [rad]; filter_s [s] per stage, filter_order stages (1, 2);
+    max_course_rate [rad/s] (0 = step)."""
 
     def __init__(self, kp=1.5, ki=0.002, kd=40.0, rudder_limit=math.radians(10.0), filter_s=4.0, course=0.0,
-                 max_course_rate=0.0):
+                 max_course_rate=0.0, filter_order=2):
         self.kp, self.ki, self.kd = float(kp), float(ki), float(kd)
         self.rudder_limit, self.filter_s, self.max_course_rate = float(rudder_limit), float(filter_s), \
             float(max_course_rate)
         self.course = float(course)        # the commanded course [rad]
+        self.filter_order = int(filter_order)
+        if self.filter_order not in (1, 2):
+            raise ValueError(f"filter_order must be 1 or 2, got {filter_order!r}")
         self.reset()
 
     def reset(self):
         self.integral = 0.0                # I [rad s]
         self.t = None                      # time of the last update [s]
         self.heading_f = self.rate_f = None
+        self._stage = None                 # the first stage (heading, rate) of a second-order filter
         self.setpoint = None               # the (rate-limited) setpoint [rad]
         self.error = 0.0
         self.saturated = False
@@ -94,9 +101,14 @@ class HeadingPID:
         self.t = t
         if self.heading_f is None:
             self.heading_f, self.rate_f = heading, heading_rate
+            self._stage = [heading, heading_rate]
             self.setpoint = self.course if self.max_course_rate <= 0.0 else heading
         else:
             a = 1.0 if self.filter_s <= 0.0 else dt / (self.filter_s + dt)
+            if self.filter_order == 2:   # two equal first-order stages in cascade
+                self._stage[0] += a * wrap_angle(heading - self._stage[0])
+                self._stage[1] += a * (heading_rate - self._stage[1])
+                heading, heading_rate = self._stage
             self.heading_f += a * wrap_angle(heading - self.heading_f)   # on the circle: no jump at 0/360
             self.rate_f += a * (heading_rate - self.rate_f)
         rest = wrap_angle(self.course - self.setpoint)
@@ -120,7 +132,8 @@ class HeadingPID:
 # ------------------------------------------------------------------------------------------------------ the node
 def _node_classes():
     """The ROS node class (rclpy imported here: HeadingPID and the helpers above need no ROS)."""
-    from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
+    from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+                                    SetParametersResult)
     from rclpy.node import Node
     from std_msgs.msg import Float64
 
@@ -136,6 +149,10 @@ def _node_classes():
                     d = ParameterDescriptor(description=meaning, type=ParameterType.PARAMETER_DOUBLE,
                                             read_only=not runtime)
                     d.floating_point_range = [FloatingPointRange(from_value=rng[0], to_value=rng[1], step=0.0)]
+                elif isinstance(default, int):
+                    d = ParameterDescriptor(description=meaning, type=ParameterType.PARAMETER_INTEGER,
+                                            read_only=not runtime)
+                    d.integer_range = [IntegerRange(from_value=rng[0], to_value=rng[1], step=1)]
                 else:
                     d = ParameterDescriptor(description=meaning, type=ParameterType.PARAMETER_STRING,
                                             read_only=not runtime)
@@ -150,7 +167,8 @@ def _node_classes():
                                  f"got {p['heading_source']!r}")
             self.pid = HeadingPID(kp=p["kp"], ki=p["ki"], kd=p["kd"], rudder_limit=math.radians(p["rudder_limit_deg"]),
                                   filter_s=p["filter_s"], course=math.radians(p["course_deg"]),
-                                  max_course_rate=math.radians(p["max_course_rate_deg_s"]))
+                                  max_course_rate=math.radians(p["max_course_rate_deg_s"]),
+                                  filter_order=p["filter_order"])
             self.period_ns = round(1e9 / p["rate_hz"])
             self._next_ns = None
             self.n_measurements = self.n_commands = self.n_rejected = 0
@@ -223,7 +241,7 @@ def help_text() -> str:
              "Float parameters need a float literal (kp:=2.0).", "",
              "parameters (name, type, default, run time changeable, meaning):"]
     for name, default, runtime, rng, meaning in AUTOPILOT_PARAMETERS:
-        kind = "double" if isinstance(default, float) else "string"
+        kind = {float: "double", int: "integer", str: "string"}[type(default)]
         r = f" [{rng[0]:g}, {rng[1]:g}]" if rng else ""
         lines.append(f"  {name:<22} {kind:<7} {default!r:<20} {'yes' if runtime else 'no ':<4} {meaning}{r}")
     return "\n".join(lines)

@@ -250,12 +250,10 @@ class ShipMotionNode(Node):
                 self.sim = SteeredShipSimulation.from_file(p["tables"], coefficients=p["coefficients"], dt=p["dt"],
                                                            heading_deg=p["heading_deg"], rpm=p["rpm"] or None,
                                                            on_warning=self._on_model_warning)
-                self._check_waves = self.sim.wave_models[0].check_waves
                 n_states = sum(s.memory.n_states for s in self.sim.wave_models)
             else:
                 self.sim = ShipSimulation.from_file(p["tables"], dt=p["dt"], heading_deg=p["heading_deg"],
                                                     beta0_deg=p["drift_deg"])
-                self._check_waves = self.sim.check_waves
                 n_states = self.sim.memory.n_states
             self.waves, self.ramp_s = self._wave_spec(p), p["waves.ramp_s"]
             self.sim.set_waves(self.waves, ramp_s=self.ramp_s)
@@ -310,6 +308,7 @@ class ShipMotionNode(Node):
             self.cmd_subs = {"cmd_velocity": self.create_subscription(
                 TwistStamped, "~/cmd_velocity", self._guard(self.on_cmd_velocity), 10, raw=True)}
             self.actuator_pubs = {}
+        self.cmd_sub = self.cmd_subs.get("cmd_velocity")   # None with steering:=rudder
         self.add_on_set_parameters_callback(self._guard(self.on_set_parameters, rejected=SetParametersResult(
             successful=False, reason="internal error while validating (logged); nothing changed")))
         self._channels = {pub: self.log.channel(pub.topic_name, type_name(pub.msg_type))
@@ -375,6 +374,11 @@ class ShipMotionNode(Node):
         return IrregularSeaSpec(p["waves.hs"], p["waves.tp"], p["waves.direction_deg"], spectrum=kind,
                                 gamma=p["waves.gamma"], spreading_s=p["waves.spreading_s"],
                                 n_frequencies=p["waves.n_frequencies"], seed=p["waves.seed"])
+
+    def _check_waves(self, spec):
+        """The model's own sea-state checks (the steered ship: those of its first speed's seakeeping model, the same
+        table for every speed)."""
+        (self.sim.wave_models[0] if self.steered else self.sim).check_waves(spec)
 
     def on_set_parameters(self, params) -> SetParametersResult:
         """Validate a change (through the model's checks) and queue it for the next tick; reject invalid ones."""

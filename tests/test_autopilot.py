@@ -44,6 +44,26 @@ def test_heading_from_the_quaternion_and_the_error_the_shorter_way_round():
     assert abs(math.degrees(wrap_angle(pid.heading_f))) < 1.0
 
 
+@pytest.mark.parametrize("order", [1, 2])
+def test_the_wave_filter_attenuates_as_its_transfer_function(order):
+    """A heading-rate sinusoid at a wave encounter frequency (0.8 rad/s) through the filter: amplitude ratio against
+    the transfer function of its documented law, per stage x_f[n] = (1 - a) x_f[n-1] + a x[n], a = dt/(tau + dt):
+    H = a / (1 - (1 - a) exp(-i w dt)), to the power of the number of stages (the continuous lag
+    1/sqrt(1 + (w tau)^2) per stage is within 1.1 % of it per stage at this w dt)."""
+    tau, w, dt = 4.0, 0.8, 0.1
+    pid = HeadingPID(kp=1.0, ki=0.0, kd=0.0, filter_s=tau, filter_order=order)
+    t = np.arange(0.0, 200.0, dt)
+    out = []
+    for tk in t:
+        pid.update(0.0, math.sin(w * tk), float(tk))
+        out.append(pid.rate_f)
+    out = np.array(out)[t > 100.0]
+    a = dt / (tau + dt)
+    expected = abs(a / (1.0 - (1.0 - a) * np.exp(-1j * w * dt))) ** order
+    assert expected == pytest.approx((1.0 + (w * tau) ** 2) ** (-order / 2), rel=0.011 * order)
+    assert np.ptp(out) / 2 == pytest.approx(expected, rel=0.002)   # (peak sampling at w dt = 0.08: 0.1 %)
+
+
 def test_rudder_limit_and_anti_windup():
     lim = math.radians(10.0)
     pid = HeadingPID(kp=1.5, ki=0.05, kd=0.0, rudder_limit=lim, filter_s=0.0, course=math.radians(30.0))
