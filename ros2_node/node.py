@@ -8,6 +8,11 @@ Topics, frames, parameters and the MCAP log: ros2_node/README.md. In short: ever
 are published (the transform to the MCAP log only, unless tf2_msgs is importable); inputs received since the
 previous tick (cmd_velocity, parameters) are applied after that tick's publication, i.e. from model time t_k on,
 and announced on ~/events with their k. Every callback is guarded: a failure is logged, the state kept.
+
+steering:=rudder: the model is hydro.coupled.SteeredShipSimulation (manoeuvring model + seakeeping), driven by
+~/cmd_rudder [rad, + to starboard] and ~/cmd_propeller_rpm [rpm] (std_msgs/Float64), with the actuator state
+published as std_msgs/Float64 (~/rudder_angle, ~/shaft_rpm, ~/speed, ~/drift_angle) and the library's clamp
+warnings sent to the log and ~/events.
 """
 
 from __future__ import annotations
@@ -50,6 +55,7 @@ except ImportError:
     TFMessage = None
 
 from hydro.coupled import SteeredShipSimulation
+from hydro.manoeuvring import load_coefficients
 from hydro.timedomain.frames import ned_to_enu
 from hydro.timedomain.simulation import (
     InputError,
@@ -187,7 +193,8 @@ def _stamp(ns: int) -> Time:
 class ShipMotionNode(Node):
     """Publishes ~/odom (nav_msgs/Odometry), ~/pose (geometry_msgs/PoseStamped), ~/imu (sensor_msgs/Imu),
     ~/wave_elevation (geometry_msgs/PointStamped) and ~/events (std_msgs/String, JSON), /tf (tf2_msgs/TFMessage)
-    where that type is importable; subscribes ~/cmd_velocity (geometry_msgs/TwistStamped); logs all of it, /tf
+    where that type is importable; subscribes ~/cmd_velocity (geometry_msgs/TwistStamped), or with steering:=rudder
+    ~/cmd_rudder and ~/cmd_propeller_rpm (std_msgs/Float64) and publishes the actuator state; logs all of it, /tf
     included, to an MCAP file."""
 
     def __init__(self, **kwargs):
@@ -227,6 +234,12 @@ class ShipMotionNode(Node):
         if self.steered and p["drift_deg"] != 0.0:
             raise NodeConfigError("drift_deg is the manoeuvring model's with steering:=rudder (it follows from the "
                                   "rudder and the propeller): leave it at 0.0")
+        coefficients = None
+        if self.steered:   # the coefficient set before the table (whose memory fit takes seconds)
+            try:
+                coefficients = load_coefficients(p["coefficients"])
+            except (ValueError, OSError) as exc:
+                raise NodeConfigError(f"coefficients: {exc}") from None
         if not p["tables"]:
             raise NodeConfigError("parameter 'tables' (path of a hydro table file, .npz) is required: "
                                   "--ros-args -p tables:=FILE.npz")
@@ -247,7 +260,7 @@ class ShipMotionNode(Node):
         self._model_warnings = []   # the library's warnings before the log is open (sent at the start)
         try:
             if self.steered:   # the manoeuvring model gives U, beta0 and heading to the seakeeping model
-                self.sim = SteeredShipSimulation.from_file(p["tables"], coefficients=p["coefficients"], dt=p["dt"],
+                self.sim = SteeredShipSimulation.from_file(p["tables"], coefficients=coefficients, dt=p["dt"],
                                                            heading_deg=p["heading_deg"], rpm=p["rpm"] or None,
                                                            on_warning=self._on_model_warning)
                 n_states = sum(s.memory.n_states for s in self.sim.wave_models)

@@ -522,6 +522,9 @@ def test_run_demo_in_process_and_read_back(tables_path, tmp_path):
     (["-p", "tables:=TABLE", "-p", "mcap_path:=TABLE"], "is the tables file"),
     (["-p", "tables:=FIFO"], "not a regular file"),
     (["-p", "tables:=/dev/zero"], "not a regular file"),
+    (["-p", "tables:=TABLE", "-p", "steering:=sail"], "steering must be one of cmd_velocity, rudder"),
+    (["-p", "tables:=TABLE", "-p", "steering:=rudder", "-p", "drift_deg:=3.0"], "drift_deg is the manoeuvring"),
+    (["-p", "tables:=TABLE", "-p", "steering:=rudder", "-p", "coefficients:=no_such_set"], "no_such_set"),
 ])
 def test_node_start_errors_exit_nonzero_with_a_message(tables_path, tmp_path, args, message):
     existing = tmp_path / "existing.mcap"
