@@ -131,7 +131,7 @@ class HeadingPID:
 
 # ------------------------------------------------------------------------------------------------------ the node
 def _node_classes():
-    """The ROS node class (rclpy imported here: HeadingPID and the helpers above need no ROS)."""
+    """The ROS node class (rclpy imported here: HeadingPID and the functions above need no ROS)."""
     from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
                                     SetParametersResult)
     from rclpy.node import Node
