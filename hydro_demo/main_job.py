@@ -60,7 +60,7 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
     if panels < 4:
         raise ValueError(f"--panels must be at least 4, got {panels}")
     os.makedirs(out_dir, exist_ok=True)
-    st = _Stages(out, 10)
+    st = _Stages(out, 11)
     result = {}
 
     st.start("semicircle against Ursell's multipole solution, the paper's Figs. 2-3")
@@ -125,7 +125,7 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
     from ros2_node.replay import read_log, replay
 
     mcap_path = os.path.join(out_dir, "s175_node_run.mcap")
-    ns = node_demo(tab_path, mcap_path, duration_s=600.0)
+    ns = node_demo(tab_path, mcap_path, duration_s=600.0, mcap_overwrite=True)  # the demo's own earlier output
     out.write(f"wrote {ns['mcap_path']} ({ns['messages']} messages, node {ns['realtime_factor']:.0f}x real time)\n")
     result["node"] = ns
     st.done()
@@ -154,6 +154,21 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
 
     st.start("the steered ship in the demo sea: 10 deg turning circle and 10/10 zig-zag with the wave-frequency motion")
     result["manoeuvres_waves"] = _manoeuvres_waves(ms_path, out_dir, out)
+    st.done()
+
+    st.start("the example heading autopilot steering the ship node through a 0 -> 30 deg course change in the "
+             "drifting beam sea (ROS 2, faster than real time, MCAP log)")
+    from ros2_node.autopilot import run_autopilot_demo
+
+    ap = run_autopilot_demo(ms_path, os.path.join(out_dir, "s175_autopilot_run.mcap"), mcap_overwrite=True)
+    e0, e1, ch, rud = ap["heading_error_before"], ap["heading_error_after"], ap["course_change"], ap["rudder"]
+    out.write(f"wrote {ap['mcap_path']} ({ap['ticks']} ticks, {ap['realtime_factor']:.0f}x real time)\n"
+              f"  heading error on course {ch['from_deg']:g} deg: mean {e0['mean_deg']:+.2f}, std {e0['std_deg']:.2f}, "
+              f"max {e0['max_abs_deg']:.2f} deg; on {ch['to_deg']:g} deg: mean {e1['mean_deg']:+.2f}, std "
+              f"{e1['std_deg']:.2f}, max {e1['max_abs_deg']:.2f} deg\n"
+              f"  course change: within 1 deg after {ch['time_to_1deg_s']:.0f} s, overshoot {ch['overshoot_deg']:.2f} "
+              f"deg; rudder std {rud['std_deg']:.2f} deg, {rud['sign_changes_per_min']:.1f} sign changes per minute\n")
+    result["autopilot"] = {k: v for k, v in ap.items() if k not in ("time", "heading", "rudder_angle")}
     st.done()
 
     beam = rao_rows[rao_rows[:, 0] == 90.0]

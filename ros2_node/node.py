@@ -781,7 +781,7 @@ def main(argv=None) -> int:
 def run_demo(tables_path: str, mcap_path: str, duration_s: float = 600.0, hs: float = 3.0, tp: float = 10.0,
              wave_from_deg: float = 270.0, drift_deg: float = -5.0, heading_deg: float = 0.0,
              spectrum: str = "jonswap", rate_hz: float = 20.0, seed: int = 1, domain_id: int | None = None,
-             localhost_only: bool = True) -> dict:
+             localhost_only: bool = True, mcap_overwrite: bool = False) -> dict:
     """Run the node in this process, faster than real time, for duration_s of model time (default: the demo's
     S-175 drifting in an irregular JONSWAP beam sea from port, Hs 3 m, Tp 10 s, beta0 = -5 deg), writing its MCAP
     log to mcap_path. Uses its own rclpy context (domain_id: default ROS_DOMAIN_ID; localhost_only: discovery on
@@ -802,6 +802,7 @@ def run_demo(tables_path: str, mcap_path: str, duration_s: float = 600.0, hs: fl
             os.environ.pop(key, None)
     try:
         overrides = [Parameter("tables", value=str(tables_path)), Parameter("mcap_path", value=str(mcap_path)),
+                     Parameter("mcap_overwrite", value=bool(mcap_overwrite)),
                      Parameter("faster_than_real_time", value=True), Parameter("duration", value=float(duration_s)),
                      Parameter("rate_hz", value=float(rate_hz)), Parameter("heading_deg", value=float(heading_deg)),
                      Parameter("drift_deg", value=float(drift_deg)), Parameter("waves.kind", value=spectrum),
