@@ -32,7 +32,7 @@ import numpy as np
 
 from hydro.manoeuvring import ManoeuvringModel, load_coefficients, loading_from_ship, seakeeping_inputs
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
-from hydro.timedomain.frames import EnuPose, ned_to_enu
+from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
 from hydro.timedomain.model import InputError, ShipMotionModel, check_finite
 from hydro.timedomain.simulation import ShipSimulation, load_model_data
 
@@ -317,6 +317,37 @@ class SteeredShipSimulation:
             u=float(x[0]), v=float(x[1] + qd[0]), w=float(qd[1]), p=float(x[6] + qd[2]), q=float(qd[3]),
             r=float(x[2] + qd[4]), wave_elevation=float(eta), rudder_angle=float(x[8]), shaft_rpm=float(x[9]),
             speed=float(sk.U), drift_angle=float(sk.beta0), motions=q.copy(), manoeuvring_state=x.copy())
+
+    def imu(self, outputs: SteeredOutputs | None = None):
+        """The inertial sensor's outputs now (hydro.timedomain.simulation.ImuOutputs; REP 103 frames): orientation
+        and angular velocity of the published pose, and the specific force f = R^T (a - g) in FLU of the reference
+        point's acceleration a (NED): the manoeuvring origin's, d/dt R(psi) (u, v) with the model's own u_dot, v_dot
+        and psi_dot = r cos(phi), plus the wave-frequency sway and heave in the turning course frame,
+        R(psi) (-2 psi_dot eta2_dot, eta2_ddot - psi_dot^2 eta2) + (0, 0, eta3_ddot) (docs/theory/imu.md)."""
+        from hydro.timedomain.simulation import ImuOutputs
+
+        o = self.outputs() if outputs is None else outputs
+        x = self.state
+        d = self.manoeuvring.derivatives(x, self.command)
+        u, v, psi = x[0], x[1], x[5]
+        psi_dot = d[5]
+        c, s_ = math.cos(psi), math.sin(psi)
+        a_n = d[0] * c - d[1] * s_ - psi_dot * (u * s_ + v * c)
+        a_e = d[0] * s_ + d[1] * c + psi_dot * (u * c - v * s_)
+        q = np.zeros(5)
+        qd = np.zeros(5)
+        qdd = np.zeros(5)
+        for wk, sk in zip(self.weights, self.wave_models):
+            if wk:
+                q += wk * sk.model.state[0:5]
+                qd += wk * sk.model.state[5:10]
+                qdd += wk * sk.model.accelerations()
+        ax, ay = -2.0 * psi_dot * qd[0], qdd[0] - psi_dot**2 * q[0]
+        a_ned = (a_n + c * ax - s_ * ay, a_e + s_ * ax + c * ay, qdd[1])
+        f = specific_force_flu(o.roll, o.pitch, o.yaw, a_ned, self.wave_models[0].model.g)
+        e = ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
+        return ImuOutputs(orientation=e.orientation, angular_velocity=e.angular_velocity,
+                          linear_acceleration=(float(f[0]), float(f[1]), float(f[2])))
 
     def enu(self) -> EnuPose:
         o = self.outputs()

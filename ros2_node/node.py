@@ -635,8 +635,8 @@ class ShipMotionNode(Node):
     def _publish(self, o, stamp_ns: int):
         self.last_outputs = o
         e = ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
-        if self.steered:   # o.r is the manoeuvring yaw rate + the wave-frequency one; no specific force (README)
-            imu = None
+        if self.steered:   # o.r is the manoeuvring yaw rate + the wave-frequency one
+            imu = self.sim.imu(outputs=o)
         else:
             imu = self.sim.imu(turn_rate=-self.turn_rate, outputs=o)   # the model's NED turn sense
         st = _stamp(stamp_ns)
@@ -649,17 +649,13 @@ class ShipMotionNode(Node):
         ori.x, ori.y, ori.z, ori.w = e.orientation
         lin, ang = od.twist.twist.linear, od.twist.twist.angular
         lin.x, lin.y, lin.z = e.linear_velocity
-        ang.x, ang.y, ang.z = e.angular_velocity if imu is None else imu.angular_velocity  # incl. the turn
+        ang.x, ang.y, ang.z = imu.angular_velocity  # incl. the turn
         ps.pose = od.pose.pose
         wv.point.x, wv.point.y, wv.point.z = e.position[0], e.position[1], float(o.wave_elevation)
         im.orientation = od.pose.pose.orientation
         im.angular_velocity = od.twist.twist.angular
         a = im.linear_acceleration
-        if imu is None:   # sensor_msgs/Imu: covariance element 0 = -1 marks a quantity not provided
-            a.x = a.y = a.z = 0.0
-            im.linear_acceleration_covariance[0] = -1.0
-        else:
-            a.x, a.y, a.z = imu.linear_acceleration
+        a.x, a.y, a.z = imu.linear_acceleration
         t, r = tf.transform.translation, tf.transform.rotation
         t.x, t.y, t.z = e.position
         r.x, r.y, r.z, r.w = e.orientation

@@ -308,3 +308,33 @@ def test_a_speed_change_at_constant_heading_moves_the_wave_phases(steered):
         ref.advance_to(0.1 * (k + 1), outputs=False)
     assert np.allclose(m._phase, ref._phase, rtol=0, atol=1e-9)
     assert m.north == pytest.approx(ref.north, rel=1e-12)
+
+
+def test_imu_specific_force_equals_the_second_difference_of_the_pose_plus_gravity(steered):
+    """In a turn in waves: the IMU's specific force (hydro.coupled.SteeredShipSimulation.imu) against the central
+    second difference of the published NED position minus gravity, rotated into FLU by the published attitude."""
+    from hydro.timedomain.frames import specific_force_flu
+
+    sim = _fresh(steered)
+    sim.set_waves(RegularWaveSpec(1.0, 10.0, direction_deg=270.0), ramp_s=10.0)
+    sim.set_rudder(math.radians(10.0))
+    sim.advance_to(200.0)
+    h = 0.01
+    sim2 = sim  # steps of h: the difference is taken on a finer grid than dt
+    pos, imus, outs = [], [], []
+    for k in range(3):
+        o = sim2.advance_to(200.0 + (k + 1) * h)
+        pos.append((o.north, o.east, o.down))
+        outs.append(o)
+        imus.append(sim2.imu(o))
+    pos = np.array(pos)
+    a_fd = (pos[2] - 2 * pos[1] + pos[0]) / h**2
+    o = outs[1]
+    f_fd = specific_force_flu(o.roll, o.pitch, o.yaw, a_fd, 9.81)
+    f = np.array(imus[1].linear_acceleration)
+    g_free = f - specific_force_flu(o.roll, o.pitch, o.yaw, (0.0, 0.0, 0.0), 9.81)  # the acceleration part
+    size = np.linalg.norm(g_free)
+    print(f"specific force {f}, from the pose {f_fd}, acceleration part {size:.4f} m/s^2")
+    assert size > 0.05  # a turn in waves: the accelerations are there
+    # 3 %: the terms left out (psi_ddot eta2, the cos(phi) of the manoeuvring kinematics) measured 1.5 %
+    assert np.max(np.abs(f - f_fd)) <= 0.03 * size
