@@ -144,9 +144,10 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
     result["manoeuvres_calm"] = _manoeuvres_calm(out_dir, out)
     st.done()
 
-    st.start("five-speed table for the steered ship (Fn 0.10-0.20, 16 lambda/L x 13 headings x 4 drift angles)")
+    st.start("five-speed table for the steered ship (Fn 0.10-0.20, 16 lambda/L in 0.3-3 x 13 headings x 4 drift angles)")
     ms_path = os.path.join(out_dir, "s175_five_speeds.npz")
-    save_tables(build_tables(sk.ship, list(FIVE_SPEEDS), _wave_frequencies(sk.ship, 16), HEADINGS,
+    # lambda/L from 0.3: at Fn 0.2 the shortest waves of 0.2 L would be met almost at rest in following seas
+    save_tables(build_tables(sk.ship, list(FIVE_SPEEDS), _wave_frequencies(sk.ship, 16, lam_min=0.3), HEADINGS,
                              roll_damping=roll_damping), ms_path)
     out.write(f"wrote {ms_path}\n")
     result["five_speed_tables"] = ms_path
