@@ -12,7 +12,9 @@ fmu.ship_motions.input_limits and PARAMETER_LIMITS) here.
 Self-contained for other hosts (fmu/README.md, "Where it runs"): the FMU carries a copy of the pure-Python `hydro`
 package (resources/hydro, the code the FMU was built and checked with) and a record of the build environment
 (resources/build_environment.json: the site-packages holding numpy and scipy, the Python version and platform tag);
-a host whose Python lacks numpy or scipy imports them from there. Next to the FMU, build_fmu writes
+a host whose Python lacks numpy or scipy imports them from there. resources/steering.json records what
+steering_mode 1 needs from the table (fmu.ship_motions.steering_record: the coefficient set's limits, the default
+initial shaft speed), computed here once because it takes the fluid-memory fit of every table speed. Next to the FMU, build_fmu writes
 <modelName>_OspModelDescription.xml (OSP-IS variable groups), where the Open Simulation Platform's libcosim looks
 for it; a copy is in resources/OspModelDescription.xml.
 """
@@ -43,6 +45,7 @@ UNIT_DEFINITIONS = {
     "m/s": ({"m": "1", "s": "-1"}, None),
     "rad": ({"rad": "1"}, ("deg", DEG)),
     "rad/s": ({"s": "-1", "rad": "1"}, ("deg/s", DEG)),
+    "rpm": ({"s": "-1", "rad": "1", "factor": repr(2.0 * 3.141592653589793 / 60.0)}, None),   # 1 rpm = 2 pi/60 rad/s
 }
 
 
@@ -71,6 +74,12 @@ OSP_GROUPS = [
     ("Generic", "sea_state", ["wave_mode", "wave_amplitude", "wave_period", "wave_direction", "wave_hs", "wave_tp",
                               "wave_spreading", "wave_gamma"]),
     ("Generic", "wave_elevation", ["wave_elevation"]),
+    # steering_mode 1: the commands (inputs) and the actuators' and mean course's state (outputs)
+    ("Generic", "steering", [("AngularDisplacement", "rudder_command_input", [("rudder_command", "z")]),
+                             "propeller_rpm_command"]),
+    ("Generic", "actuators", [("AngularDisplacement", "rudder_angle_output", [("rudder_angle", "z")]),
+                              "shaft_speed"]),
+    ("Generic", "mean_course", ["speed", "drift_angle_actual"]),
 ]
 # the order of the group elements in the OSP-IS schema's sequences (VariableGroups and Generic)
 OSP_ELEMENT_ORDER = ["Variable", "Generic", "Force", "Torque", "Voltage", "Pressure", "LinearVelocity",
@@ -213,6 +222,10 @@ def build_fmu(tables_path, out_path) -> str:
         shutil.copytree(Path(hydro.__file__).parent, stage / "hydro",
                         ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
         (stage / ship_motions.BUILD_ENV_FILE).write_text(json.dumps(env, indent=2) + "\n", encoding="utf-8")
+        # steering_mode 1: the coefficient set's limits and the default initial shaft speed (the fluid-memory fit of
+        # every table speed: the instances in this process share it)
+        steering = ship_motions.steering_record(tables_path)
+        (stage / ship_motions.STEERING_FILE).write_text(json.dumps(steering, indent=2) + "\n", encoding="utf-8")
         # the builder imports the script as the top-level module 'ship_motions' (and instantiates the slave once,
         # which fits the fluid memory of the table); drop a stale one so that the staged copy is the one imported
         sys.modules.pop(SCRIPT.stem, None)
@@ -221,9 +234,11 @@ def build_fmu(tables_path, out_path) -> str:
         try:
             FmuBuilder.build_FMU(stage / SCRIPT.name, dest=tmp_fmu,
                                  project_files=[stage / ship_motions.TABLE_FILE, stage / "hydro",
-                                                stage / ship_motions.BUILD_ENV_FILE])
+                                                stage / ship_motions.BUILD_ENV_FILE,
+                                                stage / ship_motions.STEERING_FILE])
             limits = dict(ship_motions.PARAMETER_LIMITS)
-            limits.update(ship_motions.input_limits(ShipSimulation.from_file(tables_path)))  # the fit is cached
+            limits.update(ship_motions.input_limits(ShipSimulation.from_file(tables_path), steering))  # fit cached
+            limits["shaft_speed0"] = ship_motions.steering_limits(steering)["shaft_speed0"]
             osp = osp_model_description(units)
             _rewrite_model_description(Path(tmp_fmu), units, limits, {"resources/OspModelDescription.xml": osp})
             tmp_osp = osp_path + ".tmp"

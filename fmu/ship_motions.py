@@ -1,5 +1,7 @@
-"""FMI 2.0 co-simulation slave (pythonfmu) of the ship motion model: hydro.timedomain.simulation.ShipSimulation driven by the
-FMU's inputs, no physics here. fmu/build.py copies this file into the FMU's resources/ folder together with the
+"""FMI 2.0 co-simulation slave (pythonfmu) of the ship motion model, no physics here: steering_mode 0 drives
+hydro.timedomain.simulation.ShipSimulation with a prescribed drift angle and heading, steering_mode 1 drives
+hydro.coupled.SteeredShipSimulation (the manoeuvring model steered by rudder and shaft-speed commands, with the
+wave-frequency motion riding on it). fmu/build.py copies this file into the FMU's resources/ folder together with the
 table (resources/ship_tables.npz), a copy of the pure-Python `hydro` package (resources/hydro) and a record of the
 build environment (resources/build_environment.json): see fmu/README.md, "Where it runs".
 
@@ -32,6 +34,9 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 TABLE_FILE = "ship_tables.npz"             # the table in the FMU's resources folder
 BUILD_ENV_FILE = "build_environment.json"  # the build environment's record (fmu/build.py)
+STEERING_FILE = "steering.json"            # the steered mode's record (steering_record, written at build time)
+STEERING_COEFFICIENTS = "container_son_nomoto"  # the manoeuvring coefficient set of steering_mode 1 (hydro/data)
+STEERING_MODES = {0: "prescribed drift angle and heading", 1: "steered by rudder and propeller"}
 REQUIRED_MODULES = ("numpy", "scipy")      # what the bundled hydro package imports besides the standard library
 
 # a change of the drift angle re-discretises the model (~2 ms); hosts that interpolate a constant input (fmpy does)
@@ -54,7 +59,8 @@ FIXED_INPUT_LIMITS = {
     "wave_spreading": (0.0, 1000.0),  # s = 1000: directional spread ~2.6 deg; 0 is the long-crested sea
     "wave_gamma": (1.0, 10.0),
 }
-# the parameters' limits (the model's checks; FMI min/max are inclusive, so dt > 0 is declared as min 0)
+# the parameters' limits (the model's checks; FMI min/max are inclusive, so dt > 0 is declared as min 0);
+# shaft_speed0's maximum is the coefficient set's (steering_limits)
 PARAMETER_LIMITS = {
     "dt": (0.0, 1.0),
     "heading0": (-HEADING_LIMIT, HEADING_LIMIT),
@@ -62,9 +68,15 @@ PARAMETER_LIMITS = {
     "n_frequencies": (1, 5000),
     "n_directions": (1, 101),
     "wave_ramp_time": (0.0, None),
+    "steering_mode": (0, 1),
+    "shaft_speed0": (0.0, None),
 }
 EXCLUSIVE_MIN = {"dt", "wave_hs"}     # declared min 0, but 0 itself is refused
 TABLE_LIMITED = {"drift_angle", "wave_amplitude", "wave_period", "wave_hs", "wave_tp"}  # limits from the table
+# the steering commands are not refused beyond their declared limits but saturated by the actuator models of
+# hydro.manoeuvring (the rudder stops at +-rudder_max, the shaft speed at shaft_max_rpm); a negative shaft-speed
+# command, NaN and inf are refused
+SATURATED_INPUTS = {"rudder_command": ("min", "max"), "propeller_rpm_command": ("max",)}
 
 # name -> (type, unit, default, description); the order is the value-reference order.
 # unit None: dimensionless. Units and min/max are added to modelDescription.xml by fmu/build.py (pythonfmu 0.7
@@ -80,6 +92,16 @@ PARAMETERS = {
     "n_directions": ("Integer", None, 15, "directions per frequency of a short-crested sea (wave_spreading > 0)"),
     "wave_ramp_time": ("Real", "s", 30.0, "ramp-up of the first sea state and cross-fade time of a change [s]"),
 }
+# the steered mode's variables: registered after all the others, so that the value references of the variables
+# above stay what they were before the steered mode existed
+STEERING_PARAMETERS = {
+    "steering_mode": ("Integer", None, 0, "0: prescribed drift angle and heading (inputs drift_angle, heading); "
+                                          "1: steered by rudder and propeller (inputs rudder_command, "
+                                          "propeller_rpm_command)"),
+    "shaft_speed0": ("Real", "rpm", 0.0, "initial shaft speed of steering_mode 1 (default: the straight run at the "
+                                         "table's middle speed); the input propeller_rpm_command follows it until "
+                                         "the host sets that input"),
+}
 INPUTS = {
     "drift_angle": ("Real", "rad", 0.0, "drift angle beta0 (V0 = -U beta0; negative: drifting to starboard)", True),
     "heading": ("Real", "rad", 0.0, "heading of the mean course, clockwise from north", True),
@@ -91,6 +113,12 @@ INPUTS = {
     "wave_tp": ("Real", "s", 10.0, "peak period Tp (modes 2, 3)", False),
     "wave_spreading": ("Real", None, 0.0, "cos-2s spreading exponent s; 0: long-crested", False),
     "wave_gamma": ("Real", None, 3.3, "JONSWAP peak enhancement gamma (mode 2)", False),
+}
+STEERING_INPUTS = {
+    "rudder_command": ("Real", "rad", 0.0, "rudder angle command delta_c (+ turns to starboard), steering_mode 1; "
+                                           "saturated at the rudder limit", True),
+    "propeller_rpm_command": ("Real", "rpm", 0.0, "shaft speed command n_c (>= 0), steering_mode 1; saturated at "
+                                                  "the shaft-speed limit", True),
 }
 OUTPUTS = {
     "north": ("m", "north position (NED) of the ship's origin"),
@@ -107,8 +135,23 @@ OUTPUTS = {
     "r": ("rad/s", "yaw rate"),
     "wave_elevation": ("m", "wave elevation at the ship's origin (up positive)"),
 }
+# name -> (unit, description, attribute of hydro.coupled.SteeredOutputs)
+STEERING_OUTPUTS = {
+    "rudder_angle": ("rad", "rudder angle delta (+ turns to starboard); steering_mode 0: 0", "rudder_angle"),
+    "shaft_speed": ("rpm", "shaft speed n; steering_mode 0: 0", "shaft_rpm"),
+    "speed": ("m/s", "speed U = u of the mean course (steering_mode 0: the table's)", "speed"),
+    "drift_angle_actual": ("rad", "drift angle beta0 of the mean course (V0 = -U beta0; steering_mode 1: of the "
+                                  "manoeuvring model, steering_mode 0: the drift_angle input applied)",
+                           "drift_angle"),
+}
+BASE_OUTPUTS = tuple(OUTPUTS)
 WAVE_INPUTS = tuple(k for k in INPUTS if k.startswith("wave_"))
-_output_values = attrgetter(*OUTPUTS)
+_output_values = attrgetter(*BASE_OUTPUTS)
+_steered_values = attrgetter(*BASE_OUTPUTS, *(v[2] for v in STEERING_OUTPUTS.values()))
+# every variable, in value-reference order within each causality
+PARAMETERS.update(STEERING_PARAMETERS)
+INPUTS.update(STEERING_INPUTS)
+OUTPUTS.update({k: v[:2] for k, v in STEERING_OUTPUTS.items()})
 
 
 def variable_units() -> dict:
@@ -167,12 +210,70 @@ def _import_model():
 
 
 _MODEL, IMPORT_ERROR = _import_model()
+_COUPLED = None
+if IMPORT_ERROR is None:   # the same paths as hydro.timedomain.simulation: the steered ship and its coefficients
+    try:
+        from hydro import coupled as _COUPLED
+        from hydro.manoeuvring import load_coefficients as _load_coefficients
+    except ImportError as exc:  # pragma: no cover - the bundled package is complete
+        _MODEL, IMPORT_ERROR = None, f"cannot import hydro.coupled ({type(exc).__name__}: {exc})"
 
 
-def input_limits(sim) -> dict:
+def steering_record(tables_path) -> dict:
+    """The steered mode's record for a table file (fmu/build.py writes it to resources/steering.json): the
+    coefficient set, its actuator limits and the default initial shaft speed, i.e. the one SteeredShipSimulation
+    takes when given rpm=None (the straight run at the table's middle speed). That needs the fluid-memory fit of
+    every table speed, so it is computed once, at build time. If the table cannot be steered (e.g. a table without
+    the ship's loading in its metadata), available is false and reason says why; the FMU's steering_mode 0 is not
+    affected."""
+    actuators = _load_coefficients(STEERING_COEFFICIENTS).actuators
+    record = {"coefficients": STEERING_COEFFICIENTS, "rudder_max_rad": float(actuators.rudder_max),
+              "shaft_max_rpm": float(actuators.shaft_max_rpm), "available": False, "reason": None,
+              "initial_shaft_speed_rpm": None, "table_speeds_m_s": None}
+    try:
+        sim = _COUPLED.SteeredShipSimulation.from_file(os.fspath(tables_path), coefficients=STEERING_COEFFICIENTS)
+    except (ValueError, KeyError, TypeError) as exc:  # InputError, CoefficientError, a table without the ship's loading
+        record["reason"] = f"the table cannot be steered: {type(exc).__name__}: {exc}"
+        return record
+    a = sim.manoeuvring.actuators
+    record.update(rudder_max_rad=float(a.rudder_max), shaft_max_rpm=float(a.shaft_max_rpm), available=True,
+                  initial_shaft_speed_rpm=float(sim.outputs().shaft_rpm),
+                  table_speeds_m_s=[float(u) for u in sim.speeds])
+    return record
+
+
+def read_steering_record(resources) -> dict:
+    """The record of steering_record in an FMU's resources folder; a missing or unreadable one makes steering_mode
+    1 unavailable (with the reason), never an error of the instance."""
+    path = os.path.join(str(resources), STEERING_FILE)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            record = json.load(fh)
+        rudder_max, shaft_max = float(record["rudder_max_rad"]), float(record["shaft_max_rpm"])
+        rpm = record.get("initial_shaft_speed_rpm")
+        available = bool(record["available"]) and rpm is not None
+        return {"available": available, "reason": record.get("reason"), "rudder_max_rad": rudder_max,
+                "shaft_max_rpm": shaft_max, "initial_shaft_speed_rpm": float(rpm) if available else 0.0,
+                "coefficients": str(record.get("coefficients", STEERING_COEFFICIENTS))}
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        return {"available": False, "reason": f"no usable steering record {path!r} ({exc}): rebuild the FMU",
+                "rudder_max_rad": math.inf, "shaft_max_rpm": math.inf, "initial_shaft_speed_rpm": 0.0,
+                "coefficients": STEERING_COEFFICIENTS}
+
+
+def steering_limits(record) -> dict:
+    """name -> (min, max) of the steering inputs and of shaft_speed0, from a steering record: the rudder
+    command +-rudder_max and the shaft speeds 0..shaft_max_rpm of the coefficient set (declared in
+    modelDescription.xml; the commands beyond them are saturated, SATURATED_INPUTS)."""
+    rmax, nmax = record["rudder_max_rad"], record["shaft_max_rpm"]
+    return {"rudder_command": (-rmax, rmax), "propeller_rpm_command": (0.0, nmax), "shaft_speed0": (0.0, nmax)}
+
+
+def input_limits(sim, steering=None) -> dict:
     """name -> (min, max) of every input for a ShipSimulation: the table's drift range and periods, the steepness
-    limit at the longest period (the largest amplitude / Hs any period admits), and FIXED_INPUT_LIMITS. The table
-    bounds are moved inward by 1e-12 (relative) so that the declared values themselves are accepted."""
+    limit at the longest period (the largest amplitude / Hs any period admits), FIXED_INPUT_LIMITS and the
+    steering commands' limits of a steering record (steering_limits; none given: unbounded). The table bounds are
+    moved inward by 1e-12 (relative) so that the declared values themselves are accepted."""
     shrink = 1.0 - 1e-12
     tlo, thi = sim.period_range
     tlo, thi = tlo / shrink, thi * shrink
@@ -188,6 +289,9 @@ def input_limits(sim) -> dict:
         "wave_tp": (tlo, thi),
     }
     limits.update(FIXED_INPUT_LIMITS)
+    limits.update({k: (-math.inf, math.inf) for k in STEERING_INPUTS})
+    if steering is not None:
+        limits.update(steering_limits(steering))
     return {k: limits[k] for k in INPUTS}
 
 
@@ -227,24 +331,38 @@ class ShipMotions(Fmi2Slave):
         self._call_error = None            # a refused call (wrong type, state or variable) to report at fmi2DoStep
         self._dirty = True                 # an input changed since the last accepted fmi2DoStep
         self._t_start = 0.0                # host time of the model's t = 0 (fmi2SetupExperiment)
-        self._applied = None               # the last accepted (drift, heading, wave-input tuple)
+        self._applied = None               # the last accepted (drift, heading, wave-input tuple, commands)
         self._applied_spec = None
+        self._rpm_set = False              # 'propeller_rpm_command' follows shaft_speed0 until the host sets it
+        self._saturated = {}               # steering input -> beyond its limit at the last accepted step
         self._sim = None
+        self._steered = False              # the simulation is a SteeredShipSimulation (steering_mode 1)
         self._limits = dict(PARAMETER_LIMITS)
+        self._steering = read_steering_record(self.resources)
 
-        # value reference -> (name, causality) per type; the values the getters return, per value reference
+        # value reference -> (name, causality) per type; the values the getters return, per value reference.
+        # Registration order: the variables of steering_mode 0 first (their value references are unchanged), then
+        # the steering ones
         self._real_vars, self._int_vars = {}, {}
         self._reals, self._ints = {}, {}
-        for name, (typ, _unit, default, doc) in PARAMETERS.items():
-            setattr(self, name, default)
-            self._register(name, typ, Fmi2Causality.parameter, doc, variability=Fmi2Variability.fixed,
-                           initial=Fmi2Initial.exact)
-        for name, (typ, _unit, default, doc, continuous) in INPUTS.items():
-            setattr(self, name, default)
-            self._register(name, typ, Fmi2Causality.input, doc,
-                           variability=Fmi2Variability.continuous if continuous else Fmi2Variability.discrete)
-        for name, (_unit, doc) in OUTPUTS.items():
-            self._register(name, "Real", Fmi2Causality.output, doc, initial=Fmi2Initial.exact)
+        rpm0 = self._steering["initial_shaft_speed_rpm"]    # the straight run at the table's middle speed
+        steering_defaults = {"shaft_speed0": rpm0, "propeller_rpm_command": rpm0}
+        groups = ((PARAMETERS, INPUTS, OUTPUTS), (STEERING_PARAMETERS, STEERING_INPUTS, STEERING_OUTPUTS))
+        for steering, (parameters, inputs, outputs) in enumerate(groups):
+            for name, (typ, _unit, default, doc) in parameters.items():
+                if steering or name not in STEERING_PARAMETERS:
+                    setattr(self, name, steering_defaults.get(name, default))
+                    self._register(name, typ, Fmi2Causality.parameter, doc, variability=Fmi2Variability.fixed,
+                                   initial=Fmi2Initial.exact)
+            for name, (typ, _unit, default, doc, continuous) in inputs.items():
+                if steering or name not in STEERING_INPUTS:
+                    setattr(self, name, steering_defaults.get(name, default))
+                    self._register(name, typ, Fmi2Causality.input, doc,
+                                   variability=Fmi2Variability.continuous if continuous
+                                   else Fmi2Variability.discrete)
+            for name, (_unit, doc, *_attr) in outputs.items():
+                if steering or name not in STEERING_OUTPUTS:
+                    self._register(name, "Real", Fmi2Causality.output, doc, initial=Fmi2Initial.exact)
         self._vr = {v.name: vr for vr, v in self.vars.items()}
         self._out_vrs = tuple(self._vr[n] for n in OUTPUTS)
 
@@ -259,7 +377,8 @@ class ShipMotions(Fmi2Slave):
         # shared per table content (hydro.timedomain.simulation); a missing/corrupt table is a broken FMU: fmi2Instantiate fails
         self._data = _MODEL.load_model_data(self._table)
         self._make_simulation()                  # the start values of the outputs: the default initial state
-        self._limits.update(input_limits(self._sim))
+        self._limits.update(input_limits(self._sim, self._steering))
+        self._limits["shaft_speed0"] = steering_limits(self._steering)["shaft_speed0"]
         for name in ("wave_amplitude", "wave_period", "wave_hs", "wave_tp"):  # defaults inside this table's range
             lo, hi = self._limits[name]
             self._store(name, min(max(getattr(self, name), lo), hi))
@@ -311,16 +430,48 @@ class ShipMotions(Fmi2Slave):
         ramp = _finite("wave_ramp_time", self.wave_ramp_time)
         if ramp < 0:
             raise _Refused(f"wave_ramp_time = {ramp} s must be >= 0")
+        mode = self.steering_mode
+        if isinstance(mode, bool) or not isinstance(mode, (int, float)) or mode not in STEERING_MODES:
+            raise _Refused(f"steering_mode = {mode!r} must be one of {sorted(STEERING_MODES)} "
+                           f"({', '.join(f'{k}: {v}' for k, v in STEERING_MODES.items())})")
+        north0, east0 = _finite("north0", self.north0), _finite("east0", self.east0)
+        rpm0 = _finite("shaft_speed0", self.shaft_speed0)
         try:
-            self._sim = _MODEL.ShipSimulation(self._data.tables, self._data.memory, dt=dt, heading_deg=heading0,
-                                              north=_finite("north0", self.north0),
-                                              east=_finite("east0", self.east0))
-        except ValueError as exc:  # hydro.timedomain.InputError
+            if int(mode) == 0:
+                self._sim = _MODEL.ShipSimulation(self._data.tables, self._data.memory, dt=dt, heading_deg=heading0,
+                                                  north=north0, east=east0)
+            else:
+                if not self._steering["available"]:
+                    raise _Refused(f"steering_mode = 1 is not available in this FMU: {self._steering['reason']}")
+                nmax = self._steering["shaft_max_rpm"]
+                if not 0.0 < rpm0 <= nmax:
+                    raise _Refused(f"shaft_speed0 = {rpm0!r} rpm is outside (0, {nmax!r}] rpm (the initial shaft "
+                                   f"speed of a straight run ahead; modelDescription.xml min/max, min exclusive)")
+                # every table speed's fluid-memory fit (cached per table content, shared by the instances)
+                self._sim = _COUPLED.SteeredShipSimulation.from_file(
+                    self._table, coefficients=self._steering["coefficients"], dt=dt, heading_deg=heading0,
+                    rpm=rpm0, north=north0, east=east0, on_warning=self._library_warning)
+        except ValueError as exc:  # hydro.timedomain.InputError, hydro.manoeuvring.CoefficientError
             raise _Refused(str(exc)) from None
+        self._steered = int(mode) == 1
         self._applied = None
         self._applied_spec = None
+        self._saturated = {}
         self._dirty = True
-        self._set_outputs(_output_values(self._sim.outputs()))
+        self._set_outputs(self._output_row(self._sim.outputs()))
+
+    def _output_row(self, o):
+        """The output values (OUTPUTS order) of the simulation's outputs o. steering_mode 0 reports its prescribed
+        course: rudder angle and shaft speed 0 (not modelled), the table's speed and the applied drift angle."""
+        if self._steered:
+            return _steered_values(o)
+        m = self._sim.model
+        return _output_values(o) + (0.0, 0.0, float(m.course_speed), float(m.beta0))
+
+    def _library_warning(self, message: str):
+        """hydro.coupled's warnings (speed or drift angle beyond the table: clamped for the wave-frequency
+        coefficients, once per excursion) as FMI log messages with status fmi2Warning."""
+        self.log(f"{self.instance_name}: {message}", status=Fmi2Status.warning)
 
     def _wave_spec(self, sim):
         mode = self.wave_mode
@@ -350,7 +501,7 @@ class ShipMotions(Fmi2Slave):
     def _check_limits(self):
         """The declared min/max of modelDescription.xml (wave_mode: the model's own check, which lists the modes)."""
         for name in INPUTS:
-            if name == "wave_mode":
+            if name == "wave_mode" or name in SATURATED_INPUTS:   # the model's own check; _steering_commands
                 continue
             lo, hi = self._limits[name]
             v = getattr(self, name)
@@ -360,8 +511,35 @@ class ShipMotions(Fmi2Slave):
                 raise _Refused(f"{name} = {v!r} {unit} is outside {where} [{lo!r}, {hi!r}] {unit} (modelDescription.xml "
                                f"min/max{'; min exclusive' if name in EXCLUSIVE_MIN else ''})")
 
+    def _steering_commands(self):
+        """The rudder and shaft-speed commands, checked: finite, shaft speed >= 0 (beyond the limits: saturated)."""
+        rudder = _finite("rudder_command", self.rudder_command)
+        rpm = _finite("propeller_rpm_command", self.propeller_rpm_command if self._rpm_set else self.shaft_speed0)
+        if rpm < 0.0:
+            raise _Refused(f"propeller_rpm_command = {rpm!r} rpm must be >= 0 (the manoeuvring model covers ahead "
+                           f"running only; commands above the shaft-speed limit {self._steering['shaft_max_rpm']!r} "
+                           f"rpm are saturated)")
+        return rudder, rpm
+
+    def _warn_saturation(self, rudder, rpm):
+        """A command beyond the actuator's limit is saturated by the library's actuator model: logged with status
+        fmi2Warning when it goes beyond (once per excursion)."""
+        a = self._sim.manoeuvring.actuators
+        for name, beyond, msg in (
+                ("rudder_command", abs(rudder) > a.rudder_max,
+                 f"rudder_command = {rudder!r} rad is beyond the rudder limit +-{a.rudder_max!r} rad "
+                 f"({math.degrees(a.rudder_max):g} deg): saturated, the rudder stops at "
+                 f"{math.copysign(a.rudder_max, rudder)!r} rad"),
+                ("propeller_rpm_command", rpm > a.shaft_max_rpm,
+                 f"propeller_rpm_command = {rpm!r} rpm is beyond the shaft-speed limit {a.shaft_max_rpm!r} rpm: "
+                 f"saturated, the shaft speed stops at {a.shaft_max_rpm!r} rpm")):
+            if beyond and not self._saturated.get(name):
+                self.log(f"{self.instance_name}: {msg}", status=Fmi2Status.warning)
+            self._saturated[name] = beyond
+
     def _apply_inputs(self):
-        """Check all inputs, then apply the changed ones (nothing is applied if any is refused)."""
+        """Check all inputs (those of both steering modes), then apply the changed ones of the simulation's mode
+        (nothing is applied if any is refused)."""
         sim = self._sim
         heading = self.heading if self._heading_set else self.heading0
         drift_deg = math.degrees(_finite("drift_angle", self.drift_angle))
@@ -371,22 +549,30 @@ class ShipMotions(Fmi2Slave):
             raise _Refused(f"drift_angle = {self.drift_angle:g} rad ({drift_deg:g} deg) is outside the table's "
                            f"range of +-{lim:g} deg ({math.radians(lim):.6g} rad)")
         drift_deg = max(-lim, min(lim, drift_deg))
+        commands = self._steering_commands()
         for name in WAVE_INPUTS:
             _finite(name, getattr(self, name))
         self._check_limits()
         waves = tuple(getattr(self, k) for k in WAVE_INPUTS)
         prev = self._applied
         wave_changed = prev is None or waves != prev[2]
-        spec = self._wave_spec(sim) if wave_changed else self._applied_spec
-        if prev is None or heading_deg != prev[1]:
-            sim.set_heading(heading_deg)
-        if prev is None or abs(drift_deg - prev[0]) > DRIFT_DEADBAND_DEG:
-            sim.set_drift(drift_deg)
+        wave_sim = sim.wave_models[0] if self._steered else sim     # the checks of the sea state against the table
+        spec = self._wave_spec(wave_sim) if wave_changed else self._applied_spec
+        if self._steered:
+            if prev is None or commands != prev[3]:
+                sim.set_rudder(commands[0])
+                sim.set_rpm(commands[1])
+                self._warn_saturation(*commands)
         else:
-            drift_deg = prev[0]
+            if prev is None or heading_deg != prev[1]:
+                sim.set_heading(heading_deg)
+            if prev is None or abs(drift_deg - prev[0]) > DRIFT_DEADBAND_DEG:
+                sim.set_drift(drift_deg)
+            else:
+                drift_deg = prev[0]
         if wave_changed and (prev is None and spec is not None or prev is not None and spec != self._applied_spec):
             sim.set_waves(spec, ramp_s=float(self.wave_ramp_time))
-        self._applied = (drift_deg, heading_deg, waves)
+        self._applied = (drift_deg, heading_deg, waves, commands)
         self._applied_spec = spec
 
     # ------------------------------------------------------------------ FMI: get/set
@@ -415,6 +601,9 @@ class ShipMotions(Fmi2Slave):
                 if causality == Fmi2Causality.input:
                     if name == "heading":
                         self._heading_set = True
+                        self._dirty = True
+                    elif name == "propeller_rpm_command":
+                        self._rpm_set = True
                         self._dirty = True
                     elif value != getattr(self, name):
                         self._dirty = True
@@ -490,7 +679,7 @@ class ShipMotions(Fmi2Slave):
         try:
             self._apply_inputs()
             self._dirty = False
-            self._set_outputs(_output_values(self._sim.outputs()))
+            self._set_outputs(self._output_row(self._sim.outputs()))
         except _Refused as exc:
             self._refuse(f"input refused at initialisation: {exc}")
         except Exception as exc:  # pragma: no cover
@@ -530,7 +719,7 @@ class ShipMotions(Fmi2Slave):
                 self._apply_inputs()
                 self._dirty = False
             if h > 0:
-                self._set_outputs(_output_values(sim.advance_to(t + h)))
+                self._set_outputs(self._output_row(sim.advance_to(t + h)))
             return True
         except _Refused as exc:
             return self._refuse(f"step at t = {current_time} refused, state unchanged: {exc}")

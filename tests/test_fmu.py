@@ -1,9 +1,11 @@
 """The ShipMotions FMU (fmu/): FMI validity, equality with the native ShipSimulation through fmpy, communication
 step sizes, independent instances, fmi2Reset, refused inputs, the FMI 2.0 calling sequence, the declared limits, the
-Open Simulation Platform (libcosim from a clean environment, OspModelDescription), the builder and `hydro fmu build`.
+Open Simulation Platform (libcosim from a clean environment, OspModelDescription), the builder and `hydro fmu build`;
+steering_mode 1 (steered by rudder and propeller: hydro.coupled.SteeredShipSimulation) at the end.
 
 The FMU is built once per session from a small S-175 table; all FMU instances of the session load it from one
-extracted folder and share one fluid-memory fit (fmu/ship_motions.py caches it per table content)."""
+extracted folder and share one fluid-memory fit (fmu/ship_motions.py caches it per table content). The steered
+tests add a second FMU from a small three-speed table (Fn 0.12, 0.15, 0.18), also built once per session."""
 
 import json
 import math
@@ -23,12 +25,14 @@ pytest.importorskip("pythonfmu")
 from fmpy import extract, read_model_description, simulate_fmu  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error, fmi2Warning)
 
+from hydro.coupled import SteeredShipSimulation  # noqa: E402
 from hydro.timedomain.simulation import IrregularSeaSpec, RegularWaveSpec, ShipSimulation  # noqa: E402
 from hydro.tables.table import TableError  # noqa: E402
 
 OUTPUTS = ["north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r", "wave_elevation"]
+STEERED_OUTPUTS = ["rudder_angle", "shaft_speed", "speed", "drift_angle_actual"]   # steering_mode 1 (and 0)
 REAL_INPUTS = ["drift_angle", "heading", "wave_amplitude", "wave_period", "wave_direction", "wave_hs", "wave_tp",
                "wave_spreading", "wave_gamma"]
 RAMP = 30.0  # the FMU's default wave_ramp_time
@@ -96,8 +100,8 @@ class Host:
         self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
         self.t += h
 
-    def outputs(self):
-        return np.array(self.fmu.getReal([self.vr[n] for n in OUTPUTS]))
+    def outputs(self, names=OUTPUTS):
+        return np.array(self.fmu.getReal([self.vr[n] for n in names]))
 
     def close(self):
         self.fmu.terminate()
@@ -200,7 +204,7 @@ def test_fmu_validates_and_declares_units(fmu_path, md):
     assert units["north"] == units["down"] == units["wave_hs"] == "m"
     assert units["u"] == "m/s" and units["p"] == "rad/s" and units["dt"] == "s"
     causality = {v.name: v.causality for v in md.modelVariables}
-    assert [n for n in causality if causality[n] == "output"] == OUTPUTS
+    assert [n for n in causality if causality[n] == "output"] == OUTPUTS + STEERED_OUTPUTS
     assert md.coSimulation.canHandleVariableCommunicationStepSize
     xml = ET.fromstring(zipfile.ZipFile(fmu_path).read("modelDescription.xml"))
     rad = [u for u in xml.iter("Unit") if u.get("name") == "rad"][0]
@@ -595,8 +599,9 @@ def test_a_step_beyond_the_internal_step_bound_is_discarded_at_once(md, fmu_dir,
 def test_every_input_declares_min_and_max_and_the_bounds_are_exactly_what_the_slave_accepts(md, fmu_dir):
     """min/max on every input (from the table: drift range, periods, steepness at the longest period; fixed: modes,
     gamma, spreading, angles). Each declared bound value itself is accepted by fmi2DoStep; a value just beyond it
-    (relative 1e-6) is refused with fmi2Discard and a message naming the variable."""
-    from fmu.ship_motions import EXCLUSIVE_MIN, INPUTS
+    (relative 1e-6) is refused with fmi2Discard and a message naming the variable - except the ends at which the
+    steering commands are saturated (SATURATED_INPUTS: tested with the steered FMU below)."""
+    from fmu.ship_motions import EXCLUSIVE_MIN, INPUTS, SATURATED_INPUTS
 
     var = {v.name: v for v in md.modelVariables}
     inputs = [v.name for v in md.modelVariables if v.causality == "input"]
@@ -633,6 +638,8 @@ def test_every_input_declares_min_and_max_and_the_bounds_are_exactly_what_the_sl
                 if not (end == "min" and name in EXCLUSIVE_MIN):
                     h.set(**probe(name, bound))
                     h.step(0.05)                         # the declared bound itself is accepted
+                if end in SATURATED_INPUTS.get(name, ()):
+                    continue
                 step = 1 if var[name].type == "Integer" else max(abs(bound) * 1e-6, 1e-9)
                 h.set(**probe(name, bound - step if end == "min" else bound + step))
                 with pytest.raises(FMICallException) as exc:
@@ -823,3 +830,419 @@ def test_osp_model_description_lists_present_variables_in_schema_order(fmu_path,
     ang = groups.find(f"{ns}Generic[@name='velocity_6dof']/{ns}AngularVelocity")
     assert [r.get("ref") for r in ang] == ["p", "q", "r"]
     assert seen == {v.name for v in md.modelVariables if v.causality in ("input", "output")}
+
+
+# ------------------------------------------------------------------------------------------ steering_mode 1
+STEERED_FNS = (0.12, 0.15, 0.18)
+# the attributes of hydro.coupled.SteeredOutputs the FMU's outputs are (written out here, independently of
+# fmu/ship_motions.py)
+STEERED_ATTRIBUTES = OUTPUTS + ["rudder_angle", "shaft_rpm", "speed", "drift_angle"]
+ALL_OUTPUTS = OUTPUTS + STEERED_OUTPUTS
+# the actuator limits of the coefficient set (hydro/data/container_son_nomoto.toml, Son & Nomoto 1982 as given
+# there): rudder_max_deg = 10, shaft_max_rpm = 160
+RUDDER_MAX = D(10.0)
+SHAFT_MAX_RPM = 160.0
+
+
+@pytest.fixture(scope="session")
+def three_speed_table_path(tmp_path_factory):
+    """A small three-speed S-175 table (the frequencies and headings of conftest's small table)."""
+    from hydro.ship import load_ship
+    from hydro.tables.table import build_tables, save_tables
+
+    ship = load_ship("s175")
+    lam = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
+    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
+    t = build_tables(ship, list(STEERED_FNS), omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical",
+                     progress=None)
+    p = tmp_path_factory.mktemp("three_speed_table") / "s175_three_speeds.npz"
+    save_tables(t, str(p))
+    return str(p)
+
+
+@pytest.fixture(scope="session")
+def steered_fmu_path(three_speed_table_path, tmp_path_factory):
+    from fmu.build import build_fmu
+
+    return build_fmu(three_speed_table_path, str(tmp_path_factory.mktemp("fmu3") / "ShipMotions.fmu"))
+
+
+@pytest.fixture(scope="session")
+def steered_fmu_dir(steered_fmu_path, tmp_path_factory):
+    return extract(steered_fmu_path, unzipdir=str(tmp_path_factory.mktemp("fmu3_x")))
+
+
+@pytest.fixture(scope="session")
+def steered_md(steered_fmu_path):
+    return read_model_description(steered_fmu_path)
+
+
+def native_steered(path, heading0=0.0, north0=0.0, east0=0.0, dt=0.05, rpm=None, on_warning=None):
+    """The library's steered ship as a host would build it: rpm None = its default initial shaft speed."""
+    return SteeredShipSimulation.from_file(path, dt=dt, heading_deg=math.degrees(heading0), rpm=rpm, north=north0,
+                                           east=east0, on_warning=on_warning)
+
+
+def steered_row(sim):
+    o = sim.outputs()
+    return np.array([getattr(o, n) for n in STEERED_ATTRIBUTES])
+
+
+def _warnings(h):
+    return [m for s, c, m in h.messages if s == fmi2Warning]
+
+
+def test_steered_fmu_declares_the_steering_variables(steered_fmu_path, steered_md, three_speed_table_path):
+    """Units, min/max (the coefficient set's actuator limits), the steering_mode parameter, the default initial
+    shaft speed (the library's: the straight run at the table's middle speed) and the OSP groups of the new
+    variables; the value references of the steering_mode 0 variables come first and are unchanged."""
+    from fmpy.validation import validate_fmu
+
+    from fmu.build import OSP_NAMESPACE
+
+    assert validate_fmu(steered_fmu_path) == []
+    var = {v.name: v for v in steered_md.modelVariables}
+    for name, unit in (("rudder_command", "rad"), ("propeller_rpm_command", "rpm"), ("rudder_angle", "rad"),
+                       ("shaft_speed", "rpm"), ("speed", "m/s"), ("drift_angle_actual", "rad"),
+                       ("shaft_speed0", "rpm")):
+        assert var[name].unit == unit, name
+    assert var["steering_mode"].type == "Integer" and var["steering_mode"].causality == "parameter"
+    assert var["steering_mode"].variability == "fixed" and int(var["steering_mode"].start) == 0
+    assert (int(var["steering_mode"].min), int(var["steering_mode"].max)) == (0, 1)
+    assert float(var["rudder_command"].min) == -RUDDER_MAX and float(var["rudder_command"].max) == RUDDER_MAX
+    assert float(var["propeller_rpm_command"].min) == 0.0
+    assert float(var["propeller_rpm_command"].max) == SHAFT_MAX_RPM == float(var["shaft_speed0"].max)
+    rpm = native_steered(three_speed_table_path).outputs().shaft_rpm
+    assert float(var["shaft_speed0"].start) == pytest.approx(rpm, rel=1e-15)
+    assert float(var["propeller_rpm_command"].start) == pytest.approx(rpm, rel=1e-15)
+    sim = native_steered(three_speed_table_path)
+    assert sim.manoeuvring.straight_run_speed(rpm) == pytest.approx(sim.speeds[1], rel=1e-9)  # the middle speed
+    # value references: the 31 variables of steering_mode 0 keep 0-30 (hosts and system structures address them)
+    steering = {"steering_mode", "shaft_speed0", "rudder_command", "propeller_rpm_command"} | set(STEERED_OUTPUTS)
+    assert {v.name for v in steered_md.modelVariables if v.valueReference < 31} == set(var) - steering
+    assert var["north"].valueReference == 18 and var["wave_elevation"].valueReference == 30
+    rpm_unit = [u for u in ET.fromstring(zipfile.ZipFile(steered_fmu_path).read("modelDescription.xml")).iter("Unit")
+                if u.get("name") == "rpm"][0].find("BaseUnit")
+    assert float(rpm_unit.get("factor")) == pytest.approx(2 * math.pi / 60, rel=1e-15)
+    assert (rpm_unit.get("s"), rpm_unit.get("rad")) == ("-1", "1")
+    ns = "{" + OSP_NAMESPACE + "}"
+    osp = ET.fromstring(zipfile.ZipFile(steered_fmu_path).read("resources/OspModelDescription.xml"))
+    groups = osp.find(ns + "VariableGroups")
+
+    def refs(name):
+        g = groups.find(f"{ns}Generic[@name='{name}']")
+        return sorted(r.get("ref") for r in g.iter(ns + "Variable"))
+
+    assert refs("steering") == ["propeller_rpm_command", "rudder_command"]
+    assert refs("actuators") == ["rudder_angle", "shaft_speed"]
+    assert refs("mean_course") == ["drift_angle_actual", "speed"]
+
+
+def _turn(md, fmu_dir, name, rudder, heading0=0.0, straight=10.0, turn=120.0):
+    h = Host(md, fmu_dir, name)
+    try:
+        h.init(dict(steering_mode=1, heading0=heading0))
+        rows = [h.outputs(ALL_OUTPUTS)]
+        for k in range(int(round((straight + turn) / 0.05))):
+            if k == int(round(straight / 0.05)):
+                h.set(rudder_command=rudder)
+            h.step(0.05)
+            rows.append(h.outputs(ALL_OUTPUTS))
+        return np.array(rows), h.messages
+    finally:
+        h.close()
+
+
+def test_a_rudder_step_turns_the_ship_the_right_way_in_ned(steered_md, steered_fmu_dir):
+    """Calm water, 10 s straight ahead, then the rudder command +10 deg (+ = to starboard): in NED the heading
+    (yaw, clockwise from north) increases, a ship heading north moves east, one heading east moves south; the
+    rudder command -10 deg is the mirror image (the model is port-starboard symmetric: exact to round-off)."""
+    col = {n: i for i, n in enumerate(ALL_OUTPUTS)}
+    k10 = int(round(10.0 / 0.05))
+    plus, _ = _turn(steered_md, steered_fmu_dir, "plus", RUDDER_MAX)
+    minus, _ = _turn(steered_md, steered_fmu_dir, "minus", -RUDDER_MAX)
+    east, _ = _turn(steered_md, steered_fmu_dir, "east", RUDDER_MAX, heading0=D(90))
+    # the straight run: heading north, yaw 0, along north at the straight-run speed
+    assert np.all(plus[:k10 + 1, col["yaw"]] == 0.0) and np.all(plus[:k10 + 1, col["east"]] == 0.0)
+    assert plus[k10, col["north"]] == pytest.approx(10.0 * plus[0, col["speed"]], rel=1e-9)
+    yaw = plus[:, col["yaw"]]
+    assert np.all(np.diff(yaw[k10 + 20:]) > 0)                  # heading increases throughout the turn
+    assert yaw[-1] > D(30) and plus[-1, col["r"]] > 0 and plus[-1, col["east"]] > 100.0
+    assert plus[-1, col["rudder_angle"]] == pytest.approx(RUDDER_MAX, rel=1e-12)   # the servo reached the command
+    assert plus[-1, col["drift_angle_actual"]] > 0   # the paper's beta0 (= -v/u): moving to port at G in the turn
+    assert plus[-1, col["speed"]] < 0.95 * plus[0, col["speed"]]  # speed loss in the turn
+    # heading east: the starboard turn goes south
+    assert east[-1, col["yaw"]] > D(120) and east[-1, col["north"]] < -100.0 and east[-1, col["east"]] > 0
+    # the mirror image
+    mirror = {"north": 1, "east": -1, "yaw": -1, "r": -1, "v": -1, "roll": -1, "p": -1, "rudder_angle": -1,
+              "drift_angle_actual": -1, "speed": 1, "u": 1, "shaft_speed": 1}
+    for n, sign in mirror.items():
+        a, b = plus[:, col[n]], sign * minus[:, col[n]]
+        assert np.abs(a - b).max() <= 1e-12 * max(np.abs(a).max(), 1e-300), n
+
+
+def _steered_signal(rpm0):
+    """rudder_command, propeller_rpm_command, heading (ignored in steering_mode 1) and the sea state over 200 s:
+    JONSWAP Hs 3 m, Tp 10 s from 270 deg; rudder +10 deg at 30 s, ramp to -5 deg over 90-100 s; shaft speed
+    rpm0 -> 80 rpm at 120 s (the ship speeds up across the table's middle speed); the heading input 1 rad from 50 s;
+    Pierson-Moskowitz Hs 2 m, Tp 9 s from 300 deg at 150 s (cross-fade)."""
+    dtype = [("time", np.float64), ("rudder_command", np.float64), ("propeller_rpm_command", np.float64),
+             ("heading", np.float64), ("wave_mode", np.int32), ("wave_hs", np.float64), ("wave_tp", np.float64),
+             ("wave_direction", np.float64)]
+    a, b = (2, 3.0, 10.0, D(270)), (3, 2.0, 9.0, D(300))
+    rows = [(0.0, 0.0, rpm0, 0.0, *a), (30.0, 0.0, rpm0, 0.0, *a), (30.0, D(10), rpm0, 0.0, *a),
+            (50.0, D(10), rpm0, 0.0, *a), (50.0, D(10), rpm0, 1.0, *a), (90.0, D(10), rpm0, 1.0, *a),
+            (100.0, D(-5), rpm0, 1.0, *a), (120.0, D(-5), rpm0, 1.0, *a), (120.0, D(-5), 80.0, 1.0, *a),
+            (150.0, D(-5), 80.0, 1.0, *a), (150.0, D(-5), 80.0, 1.0, *b), (200.0, D(-5), 80.0, 1.0, *b)]
+    return np.array(rows, dtype=dtype)
+
+
+def test_steered_fmu_equals_the_native_steered_ship(steered_md, steered_fmu_dir, three_speed_table_path):
+    """200 s of steering_mode 1 through fmpy.simulate_fmu on the three-speed table (rudder steps and a ramp, a
+    shaft-speed step that takes the ship across table speeds, a sea-state change, a heading input that mode 1
+    ignores) against the native SteeredShipSimulation fed the same commands at the same communication points:
+    every output within 1e-9 of its own largest value."""
+    rpm0 = float({v.name: v for v in steered_md.modelVariables}["shaft_speed0"].start)
+    sig = _steered_signal(rpm0)
+    res = simulate_fmu(steered_fmu_dir, stop_time=200.0, output_interval=0.05, input=sig,
+                       start_values=dict(steering_mode=1), output=ALL_OUTPUTS + list(sig.dtype.names[1:]))
+    assert len(res) == 4001
+    sim = native_steered(three_speed_table_path)
+    ref = np.zeros((len(res), len(ALL_OUTPUTS)))
+    applied = []
+
+    def apply(r):   # row k: the outputs at t_k and the inputs set for the step (t_(k-1), t_k] (replay_native)
+        sim.set_rudder(float(r["rudder_command"]))
+        sim.set_rpm(float(r["propeller_rpm_command"]))
+        spec = spec_of(r["wave_mode"], direction=r["wave_direction"], hs=r["wave_hs"], tp=r["wave_tp"])
+        if (applied[0] if applied else None) != spec:
+            sim.set_waves(spec, ramp_s=RAMP)
+        applied[:] = [spec]
+
+    apply(res[0])
+    ref[0] = steered_row(sim)
+    for k in range(1, len(res)):
+        apply(res[k])
+        sim.advance_to(float(res["time"][k]))
+        ref[k] = steered_row(sim)
+    fmu_out = np.column_stack([res[n] for n in ALL_OUTPUTS])
+    per, worst = rel_diff(fmu_out, ref)
+    print(f"steered FMU vs native, 4000 steps: largest difference {worst:.1e} of each output's largest value")
+    assert worst <= 1e-9, dict(zip(ALL_OUTPUTS, per))
+    # the commands reached the model: the turn, the rudder, the shaft speed across the table's middle speed, the sea
+    i = lambda tt: int(round(tt / 0.05))  # noqa: E731
+    assert res["rudder_angle"][i(80)] == pytest.approx(D(10), rel=1e-9)
+    assert res["rudder_angle"][-1] == pytest.approx(D(-5), rel=1e-9)
+    assert res["r"][i(40):i(90)].mean() > 0 and res["yaw"][i(90)] > D(10)
+    assert res["shaft_speed"][-1] > 0.95 * 80.0 and res["shaft_speed"][i(119)] == pytest.approx(rpm0, rel=1e-6)
+    speeds = sim.speeds
+    assert res["speed"].min() < speeds[1] < res["speed"][-1] < speeds[2]
+    assert res["wave_elevation"][i(60):i(150)].std() > 0.5 and res["down"][i(60):].std() > 0.05
+
+
+@pytest.mark.parametrize("bad,words", [
+    (dict(rudder_command=float("nan")), ["rudder_command", "finite"]),
+    (dict(rudder_command=float("-inf")), ["rudder_command", "finite"]),
+    (dict(propeller_rpm_command=float("nan")), ["propeller_rpm_command", "finite"]),
+    (dict(propeller_rpm_command=float("inf")), ["propeller_rpm_command", "finite"]),
+    (dict(propeller_rpm_command=-10.0), ["propeller_rpm_command = -10.0 rpm", "must be >= 0"]),
+])
+def test_bad_steering_commands_are_refused_and_the_state_is_kept(steered_md, steered_fmu_dir, three_speed_table_path,
+                                                                 bad, words):
+    """A NaN, an infinite or a negative command: fmi2Discard at the next step with a logged fmi2Error naming it,
+    the state unchanged; corrected, the run goes on as if the bad command had never been set."""
+    good = dict(rudder_command=D(5), propeller_rpm_command=70.0, wave_mode=1, wave_amplitude=1.0, wave_period=10.0,
+                wave_direction=D(270))
+    h = Host(steered_md, steered_fmu_dir, "bad_command")
+    try:
+        h.init(dict(steering_mode=1), good)
+        for _ in range(20):
+            h.step(0.05)
+        before = h.outputs(ALL_OUTPUTS)
+        h.set(**bad)
+        with pytest.raises(FMICallException) as exc:
+            h.step(0.05)
+        assert exc.value.status == fmi2Discard
+        msg = _errors(h)[-1]
+        assert all(w in msg for w in words) and "state unchanged" in msg, msg
+        assert np.array_equal(h.outputs(ALL_OUTPUTS), before)
+        h.set(**{k: good[k] for k in bad})
+        for _ in range(20):
+            h.step(0.05)
+        sim = native_steered(three_speed_table_path)
+        sim.set_rudder(D(5))
+        sim.set_rpm(70.0)
+        sim.set_waves(RegularWaveSpec(1.0, 10.0, 270.0), ramp_s=RAMP)
+        for k in range(1, 41):
+            sim.advance_to(0.05 * k)
+        assert h.t == pytest.approx(2.0)
+        assert rel_diff(h.outputs(ALL_OUTPUTS)[None], steered_row(sim)[None])[1] <= 1e-9
+    finally:
+        h.close()
+
+
+def test_commands_beyond_the_actuator_limits_are_saturated_with_a_warning(steered_md, steered_fmu_dir,
+                                                                          three_speed_table_path):
+    """A rudder command of 0.5 rad (> 10 deg) and 400 rpm (> 160 rpm) are accepted: the steering gear stops the
+    rudder at 10 deg, the engine the shaft at 160 rpm (the library's run with such commands is exactly the one with
+    the commands at the limits, and the FMU's equals it). Each excursion beyond a limit is logged once with status fmi2Warning."""
+    def run(rudder, rpm, host=True):
+        if host:
+            h = Host(steered_md, steered_fmu_dir, "saturated")
+            try:
+                h.init(dict(steering_mode=1), dict(rudder_command=rudder, propeller_rpm_command=rpm))
+                rows = []
+                for _ in range(600):
+                    h.step(0.05)
+                    rows.append(h.outputs(ALL_OUTPUTS))
+                # back inside the limits and beyond again: a second warning each
+                h.set(rudder_command=0.0, propeller_rpm_command=60.0)
+                h.step(0.05)
+                h.set(rudder_command=-rudder, propeller_rpm_command=rpm)
+                h.step(0.05)
+                return np.array(rows), _warnings(h)
+            finally:
+                h.close()
+        sim = native_steered(three_speed_table_path)
+        sim.set_rudder(rudder)
+        sim.set_rpm(rpm)
+        rows = []
+        for k in range(1, 601):
+            sim.advance_to(0.05 * k)
+            rows.append(steered_row(sim))
+        return np.array(rows), None
+
+    rows, warnings = run(0.5, 400.0)
+    native_beyond, _ = run(0.5, 400.0, host=False)
+    at_limits, _ = run(RUDDER_MAX, SHAFT_MAX_RPM, host=False)
+    col = {n: i for i, n in enumerate(ALL_OUTPUTS)}
+    assert rows[:, col["rudder_angle"]].max() == pytest.approx(RUDDER_MAX, rel=1e-12)
+    assert rows[:, col["rudder_angle"]].max() <= RUDDER_MAX
+    assert rows[:, col["shaft_speed"]].max() <= SHAFT_MAX_RPM and rows[-1, col["shaft_speed"]] > 150.0
+    assert np.array_equal(native_beyond, at_limits)    # saturation = the command at the limit, exactly
+    per, worst = rel_diff(rows, native_beyond)
+    assert worst <= 1e-9, dict(zip(ALL_OUTPUTS, per))  # the host's time grid: the sums of 0.05 s steps
+    rudder_w = [m for m in warnings if "rudder_command" in m]
+    rpm_w = [m for m in warnings if "propeller_rpm_command" in m]
+    assert len(rudder_w) == 2 and len(rpm_w) == 2, warnings
+    assert "rudder_command = 0.5 rad is beyond the rudder limit" in rudder_w[0] and "saturated" in rudder_w[0]
+    assert "rudder_command = -0.5 rad" in rudder_w[1]
+    assert "propeller_rpm_command = 400.0 rpm is beyond the shaft-speed limit 160.0 rpm" in rpm_w[0]
+
+
+def test_a_single_speed_table_steers_with_one_clamp_warning(md, fmu_dir, table_path):
+    """steering_mode 1 with the one-speed table: the wave-frequency coefficients are those of its only speed; the
+    library's clamp warning (the speed leaves the table's speed) reaches the host once, as fmi2Warning, and the
+    run equals the native steered ship."""
+    h = Host(md, fmu_dir, "one_speed")
+    got = []
+    sim = native_steered(table_path, on_warning=got.append)
+    try:
+        h.init(dict(steering_mode=1), dict(wave_mode=1, wave_amplitude=1.0, wave_period=10.0, wave_direction=D(270)))
+        sim.set_waves(RegularWaveSpec(1.0, 10.0, 270.0), ramp_s=RAMP)
+        rows, ref = [], []
+        for k in range(1, 1201):
+            if k == 101:
+                h.set(rudder_command=RUDDER_MAX)
+                sim.set_rudder(RUDDER_MAX)
+            h.step(0.05)
+            sim.advance_to(0.05 * k)
+            rows.append(h.outputs(ALL_OUTPUTS))
+            ref.append(steered_row(sim))
+        assert rel_diff(np.array(rows), np.array(ref))[1] <= 1e-9
+        clamp = [m for m in _warnings(h) if "outside the table's speeds" in m]
+        assert len(clamp) == 1 and len(got) == 1 and got[0] in clamp[0], h.messages
+        assert rows[-1][ALL_OUTPUTS.index("speed")] < 0.99 * rows[0][ALL_OUTPUTS.index("speed")]   # turned: slower
+    finally:
+        h.close()
+
+
+def test_propeller_command_follows_the_initial_shaft_speed_until_set(steered_md, steered_fmu_dir,
+                                                                     three_speed_table_path):
+    """shaft_speed0 = 80 rpm without a propeller_rpm_command: the straight run at 80 rpm (the native steered ship
+    built with rpm = 80 and no command); once the host sets the command, it rules."""
+    h = Host(steered_md, steered_fmu_dir, "rpm0")
+    try:
+        h.init(dict(steering_mode=1, shaft_speed0=80.0))
+        for _ in range(200):
+            h.step(0.05)
+        sim = native_steered(three_speed_table_path, rpm=80.0)
+        sim.advance_to(10.0)
+        assert rel_diff(h.outputs(ALL_OUTPUTS)[None], steered_row(sim)[None])[1] <= 1e-12
+        o = dict(zip(ALL_OUTPUTS, h.outputs(ALL_OUTPUTS)))
+        assert o["shaft_speed"] == pytest.approx(80.0, rel=1e-12)
+        assert o["speed"] == pytest.approx(sim.manoeuvring.straight_run_speed(80.0), rel=1e-12)
+        h.set(propeller_rpm_command=50.0)
+        for _ in range(100):
+            h.step(0.05)
+        assert h.outputs(["shaft_speed"])[0] < 79.0
+    finally:
+        h.close()
+
+
+def test_mode_0_reports_its_prescribed_course_and_ignores_the_steering_commands(md, fmu_dir, table_path):
+    """steering_mode 0 (the default): speed = u = the table's speed, drift_angle_actual = the drift_angle input,
+    rudder_angle = shaft_speed = 0; rudder and shaft-speed commands change nothing (the run equals the native
+    ShipSimulation) but a NaN command is refused as in mode 1."""
+    h = Host(md, fmu_dir, "mode0")
+    try:
+        h.init({}, dict(drift_angle=D(-5), rudder_command=RUDDER_MAX, propeller_rpm_command=100.0))
+        for _ in range(100):
+            h.step(0.05)
+        sim = native(table_path)
+        sim.set_heading(0.0)
+        sim.set_drift(-5.0)
+        sim.advance_to(5.0)
+        assert rel_diff(h.outputs()[None], out_row(sim)[None])[1] <= 1e-12
+        o = dict(zip(ALL_OUTPUTS, h.outputs(ALL_OUTPUTS)))
+        assert o["speed"] == o["u"] == pytest.approx(float(sim.tables.speed[0]), rel=1e-12)
+        assert o["drift_angle_actual"] == pytest.approx(D(-5), rel=1e-12)
+        assert o["rudder_angle"] == 0.0 and o["shaft_speed"] == 0.0 and o["yaw"] == 0.0
+        h.set(rudder_command=float("nan"))
+        with pytest.raises(FMICallException) as exc:
+            h.step(0.05)
+        assert exc.value.status == fmi2Discard and "rudder_command = nan must be finite" in _errors(h)[-1]
+    finally:
+        h.close()
+
+
+@pytest.mark.parametrize("parameters,words", [
+    (dict(steering_mode=2), ["steering_mode = 2 must be one of [0, 1]"]),
+    (dict(steering_mode=1, shaft_speed0=0.0), ["shaft_speed0 = 0.0 rpm is outside (0, 160.0]"]),
+    (dict(steering_mode=1, shaft_speed0=200.0), ["shaft_speed0 = 200.0 rpm is outside (0, 160.0]"]),
+    (dict(steering_mode=1, shaft_speed0=float("nan")), ["shaft_speed0 = nan must be finite"]),
+    (dict(steering_mode=1, dt=2.0), ["time step dt"]),
+])
+def test_bad_steering_parameters_are_refused(steered_md, steered_fmu_dir, parameters, words):
+    h = Host(steered_md, steered_fmu_dir, "bad_parameter")
+    try:
+        h.init(parameters)
+        assert any(s == fmi2Error and all(w in m for w in words) for s, c, m in h.messages), h.messages
+        with pytest.raises(FMICallException) as exc:
+            h.step(0.05)
+        assert exc.value.status == fmi2Discard
+    finally:
+        h.close()
+
+
+def test_steering_mode_1_unavailable_without_the_steering_record(fmu_path, tmp_path):
+    """An FMU whose resources/steering.json is missing (built before the steered mode): steering_mode 0 runs,
+    steering_mode 1 is refused at initialisation with the reason."""
+    broken = tmp_path / "NoSteering.fmu"
+    with zipfile.ZipFile(fmu_path) as src, zipfile.ZipFile(broken, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            if item.filename != "resources/steering.json":
+                dst.writestr(item, src.read(item.filename))
+    unzipped = extract(str(broken), unzipdir=str(tmp_path / "x"))
+    md_b = read_model_description(str(broken))
+    h = Host(md_b, unzipped, "no_record")
+    try:
+        h.init()
+        h.step(0.05)
+        h.fmu.reset()
+        h.init(dict(steering_mode=1))
+        assert "steering_mode = 1 is not available in this FMU" in _errors(h)[-1] and "steering.json" in _errors(h)[-1]
+        with pytest.raises(FMICallException):
+            h.step(0.05)
+    finally:
+        h.close()
