@@ -14,9 +14,9 @@ package (resources/hydro, the code the FMU was built and checked with) and a rec
 (resources/build_environment.json: the site-packages holding numpy and scipy, the Python version and platform tag);
 a host whose Python lacks numpy or scipy imports them from there. resources/steering.json records what
 steering_mode 1 needs from the table (fmu.ship_motions.steering_record: the coefficient set's limits, the default
-initial shaft speed), computed here once because it takes the fluid-memory fit of every table speed. Next to the FMU, build_fmu writes
-<modelName>_OspModelDescription.xml (OSP-IS variable groups), where the Open Simulation Platform's libcosim looks
-for it; a copy is in resources/OspModelDescription.xml.
+initial shaft speed), computed here once because it takes the fluid-memory fit of every table speed. Next to
+the FMU, build_fmu writes <modelName>_OspModelDescription.xml (OSP-IS variable groups), where the Open Simulation
+Platform's libcosim looks for it; a copy is in resources/OspModelDescription.xml.
 """
 
 from __future__ import annotations

@@ -8,7 +8,8 @@ build environment (resources/build_environment.json): see fmu/README.md, "Where 
 Conventions (Open Simulation Platform vessel models): position north/east/down in the earth frame NED [m], Euler
 angles roll/pitch/yaw [rad] (yaw clockwise from north), body velocities u/v/w in FRD (x forward, y starboard, z down)
 [m/s], body rates p/q/r [rad/s]. Every angle of the interface is in rad (displayed in deg by tools that read the unit
-definitions). Wave directions are compass directions the waves come FROM. See fmu/README.md for the variable table.
+definitions). Wave directions are compass directions the waves come FROM. Rudder angle + turns to starboard, shaft
+speed in rpm (>= 0). See fmu/README.md for the variable table.
 
 Error behaviour: pythonfmu 0.7 turns any Python exception into fmi2Fatal and drops the Python object of the instance,
 and only fmi2DoStep can return a non-OK status (fmi2Discard, by returning False). So nothing here raises into the C
@@ -17,6 +18,8 @@ status fmi2Error (category logStatusError) naming the call; fmi2DoStep then retu
 state, its time and the last accepted inputs unchanged (a call that cannot return a status itself - a setter, a
 getter, fmi2ExitInitializationMode - makes the next fmi2DoStep return fmi2Discard once). fmi2Reset re-creates the
 Python object (pythonfmu 0.7): parameters, inputs and state go back to their values after fmi2Instantiate.
+Steering commands beyond the actuator limits are not refused but saturated by the library's actuator models (logged
+with status fmi2Warning), as are the library's clamp warnings of the steered ship.
 """
 
 from __future__ import annotations
@@ -93,7 +96,8 @@ PARAMETERS = {
     "wave_ramp_time": ("Real", "s", 30.0, "ramp-up of the first sea state and cross-fade time of a change [s]"),
 }
 # the steered mode's variables: registered after all the others, so that the value references of the variables
-# above stay what they were before the steered mode existed
+# above stay what they were before the steered mode existed. The defaults 0.0 of shaft_speed0 and
+# propeller_rpm_command are replaced at instantiation by the record's initial shaft speed (resources/steering.json)
 STEERING_PARAMETERS = {
     "steering_mode": ("Integer", None, 0, "0: prescribed drift angle and heading (inputs drift_angle, heading); "
                                           "1: steered by rudder and propeller (inputs rudder_command, "
@@ -319,7 +323,8 @@ class ShipMotions(Fmi2Slave):
 
     author = "hydro project"
     description = ("Ship motions in waves with lateral drift (Yasukawa, Adnan & Nishi strip method, Cummins "
-                   "time-domain model): NED position, Euler angles, FRD body velocities and rates")
+                   "time-domain model), with a prescribed course or steered by rudder and propeller (Son & Nomoto "
+                   "manoeuvring model): NED position, Euler angles, FRD body velocities and rates")
     version = "0.1.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.05)
 

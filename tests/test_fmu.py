@@ -1085,7 +1085,8 @@ def test_commands_beyond_the_actuator_limits_are_saturated_with_a_warning(steere
                                                                           three_speed_table_path):
     """A rudder command of 0.5 rad (> 10 deg) and 400 rpm (> 160 rpm) are accepted: the steering gear stops the
     rudder at 10 deg, the engine the shaft at 160 rpm (the library's run with such commands is exactly the one with
-    the commands at the limits, and the FMU's equals it). Each excursion beyond a limit is logged once with status fmi2Warning."""
+    the commands at the limits, and the FMU's equals it). Each excursion beyond a limit is logged once with status
+    fmi2Warning."""
     def run(rudder, rpm, host=True):
         if host:
             h = Host(steered_md, steered_fmu_dir, "saturated")
