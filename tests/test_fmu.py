@@ -1247,3 +1247,28 @@ def test_steering_mode_1_unavailable_without_the_steering_record(fmu_path, tmp_p
             h.step(0.05)
     finally:
         h.close()
+
+
+def test_libcosim_from_a_clean_environment_runs_the_steered_mode(md, fmu_path, fmu_dir, osp_python, tmp_path):
+    """steering_mode 1 in libcosim (.venv-osp: the bundled hydro with its coefficient file) with a rudder command,
+    20 s at 0.05 s, against fmpy's run of the same FMU with the same start values (<= 1e-9 of each output's largest
+    value); the ship turns to starboard (after 20 s: the heading increases; the position has only begun to follow,
+    its first lateral motion is to port under the rudder's side force)."""
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    reals = dict(rudder_command=RUDDER_MAX)
+    ints = dict(steering_mode=1)
+    n = 400
+    res, log = run_osp_host(osp_python, dict(mode="slave", fmu=fmu_path, step=0.05, steps=n,
+                                             reals={vr[k]: v for k, v in reals.items()},
+                                             integers={vr[k]: v for k, v in ints.items()},
+                                             outputs=[vr[k] for k in ALL_OUTPUTS]), tmp_path)
+    assert res["instantiated"] and all(res["ok"]) and len(res["rows"]) == n, (res.get("error"), log[-2000:])
+    osp = np.array(res["rows"])
+    ref = simulate_fmu(fmu_dir, stop_time=n * 0.05, output_interval=0.05, start_values=dict(reals, **ints),
+                       output=ALL_OUTPUTS)
+    per, worst = rel_diff(osp, np.column_stack([ref[k] for k in ALL_OUTPUTS])[1:])
+    print(f"libcosim vs fmpy, steered, 400 steps: largest difference {worst:.1e} of each output's largest value")
+    assert worst <= 1e-9, dict(zip(ALL_OUTPUTS, per))
+    col = {k: i for i, k in enumerate(ALL_OUTPUTS)}
+    assert osp[-1, col["yaw"]] > D(1) and osp[-1, col["r"]] > 0
+    assert osp[-1, col["rudder_angle"]] == pytest.approx(RUDDER_MAX, rel=1e-6)
