@@ -144,10 +144,10 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
     result["manoeuvres_calm"] = _manoeuvres_calm(out_dir, out)
     st.done()
 
-    st.start("five-speed table for the steered ship (Fn 0.10-0.20, 16 lambda/L in 0.3-3 x 13 headings x 4 drift angles)")
+    st.start("five-speed table for the steered ship (Fn 0.10-0.21, 16 lambda/L in 0.35-3 x 13 headings x 4 drift angles)")
     ms_path = os.path.join(out_dir, "s175_five_speeds.npz")
-    # lambda/L from 0.3: at Fn 0.2 the shortest waves of 0.2 L would be met almost at rest in following seas
-    save_tables(build_tables(sk.ship, list(FIVE_SPEEDS), _wave_frequencies(sk.ship, 16, lam_min=0.3), HEADINGS,
+    # lambda/L from 0.35: at Fn 0.21 shorter following waves would be met almost at rest (omega_e -> 0)
+    save_tables(build_tables(sk.ship, list(FIVE_SPEEDS), _wave_frequencies(sk.ship, 16, lam_min=0.35), HEADINGS,
                              roll_damping=roll_damping), ms_path)
     out.write(f"wrote {ms_path}\n")
     result["five_speed_tables"] = ms_path
@@ -211,8 +211,9 @@ def _simulation(tab_path, out_dir, out):
     return {"csv": csv_path, "png": png_path}
 
 
-#: the Froude numbers of the steered ship's table: the speed loss of a hard turn (Fn 0.10) to the service speed
-FIVE_SPEEDS = (0.10, 0.125, 0.15, 0.175, 0.20)
+#: the Froude numbers of the steered ship's table: the speed loss of a hard turn (Fn 0.10) to beyond the service
+#: speed (the straight run at 80 rpm: Fn 0.202)
+FIVE_SPEEDS = (0.10, 0.1275, 0.155, 0.1825, 0.21)
 
 
 def _write_manoeuvre(res, stem, out_dir, out, columns=None, rows=None):

@@ -13,20 +13,37 @@ import numpy as np
 import pytest
 
 
-@pytest.fixture(scope="session")
-def small_table_path(tmp_path_factory):
-    """One small S-175 table (Fn 0.15, lambda/L 0.4-3.0 at 9 frequencies, 13 headings, critical roll damping) for
-    the adapter tests (simulation API, FMU, ROS node): built once per test session (~5 s)."""
+#: the wave lengths (over L) of the small test tables: 9 frequencies from 0.4 to 3.0 L
+SMALL_LAMBDA_OVER_L = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
+
+
+def build_small_table(path, fns):
+    """A small S-175 table (SMALL_LAMBDA_OVER_L, 13 headings, critical roll damping) at Froude numbers fns."""
     from hydro.ship import load_ship
     from hydro.tables.table import build_tables, save_tables
 
     ship = load_ship("s175")
-    lam = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
-    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
-    t = build_tables(ship, [0.15], omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical", progress=None)
-    p = tmp_path_factory.mktemp("small_table") / "s175_small.npz"
-    save_tables(t, str(p))
-    return str(p)
+    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (SMALL_LAMBDA_OVER_L * ship.lpp)))
+    t = build_tables(ship, list(fns), omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical", progress=None)
+    save_tables(t, str(path))
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def small_table_path(tmp_path_factory):
+    """One small S-175 table (Fn 0.15, lambda/L 0.4-3.0 at 9 frequencies, 13 headings, critical roll damping) for
+    the adapter tests (simulation API, FMU, ROS node): built once per test session (~5 s)."""
+    return build_small_table(tmp_path_factory.mktemp("small_table") / "s175_small.npz", [0.15])
+
+
+#: the Froude numbers of the small three-speed table (the steered ship's tests)
+THREE_SPEEDS = (0.12, 0.15, 0.18)
+
+
+@pytest.fixture(scope="session")
+def three_speed_table_path(tmp_path_factory):
+    """The small table at three Froude numbers (THREE_SPEEDS) for the steered ship, its FMU and README tests."""
+    return build_small_table(tmp_path_factory.mktemp("three_speed_table") / "s175_three_speeds.npz", THREE_SPEEDS)
 
 
 @pytest.fixture(scope="session")

@@ -14,28 +14,15 @@ import pytest
 from hydro.coupled import SteeredShipSimulation, speed_weights
 from hydro.manoeuvring import seakeeping_inputs
 from hydro.timedomain.simulation import RegularWaveSpec, ShipSimulation, load_model_data
+from tests.conftest import build_small_table
 
-FNS = (0.12, 0.15, 0.18)
 FN_MID = 0.135
-LAM = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
-
-
-def _table(tmp_path_factory, fns, name):
-    from hydro.ship import load_ship
-    from hydro.tables import build_tables, save_tables
-
-    ship = load_ship("s175")
-    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (LAM * ship.lpp)))
-    t = build_tables(ship, list(fns), omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical", progress=None)
-    p = tmp_path_factory.mktemp(name) / f"{name}.npz"
-    save_tables(t, str(p))
-    return str(p)
 
 
 @pytest.fixture(scope="module")
-def multi_speed_path(tmp_path_factory):
-    """A small three-speed S-175 table (Fn 0.12, 0.15, 0.18; 9 frequencies, 13 headings)."""
-    return _table(tmp_path_factory, FNS, "s175_three_speeds")
+def multi_speed_path(three_speed_table_path):
+    """The session's small three-speed S-175 table (Fn 0.12, 0.15, 0.18; tests/conftest.py)."""
+    return three_speed_table_path
 
 
 @pytest.fixture(scope="module")
@@ -203,7 +190,7 @@ def test_held_course_steady_state_equals_the_frequency_domain_motions(steered, l
 def test_speed_interpolation_error_at_an_intermediate_speed(steered, tmp_path_factory):
     """Between table speeds (Fn 0.12 and 0.15) the coupled model's steady state against a single-speed model whose
     table was built at Fn 0.135: the interpolation error per DOF (printed; bound documented in coupling.md)."""
-    mid = _table(tmp_path_factory, (FN_MID,), "s175_fn0135")
+    mid = build_small_table(tmp_path_factory.mktemp("fn0135") / "s175_fn0135.npz", (FN_MID,))
     data = load_model_data(mid)
     U = float(data.tables.speed[0])
     sim = _fresh(steered)

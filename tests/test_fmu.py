@@ -833,7 +833,6 @@ def test_osp_model_description_lists_present_variables_in_schema_order(fmu_path,
 
 
 # ------------------------------------------------------------------------------------------ steering_mode 1
-STEERED_FNS = (0.12, 0.15, 0.18)
 # the attributes of hydro.coupled.SteeredOutputs the FMU's outputs are (written out here, independently of
 # fmu/ship_motions.py)
 STEERED_ATTRIBUTES = OUTPUTS + ["rudder_angle", "shaft_rpm", "speed", "drift_angle"]
@@ -842,22 +841,6 @@ ALL_OUTPUTS = OUTPUTS + STEERED_OUTPUTS
 # there): rudder_max_deg = 10, shaft_max_rpm = 160
 RUDDER_MAX = D(10.0)
 SHAFT_MAX_RPM = 160.0
-
-
-@pytest.fixture(scope="session")
-def three_speed_table_path(tmp_path_factory):
-    """A small three-speed S-175 table (the frequencies and headings of conftest's small table)."""
-    from hydro.ship import load_ship
-    from hydro.tables.table import build_tables, save_tables
-
-    ship = load_ship("s175")
-    lam = np.array([0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.6, 3.0])
-    omega = np.sort(np.sqrt(2 * math.pi * ship.g / (lam * ship.lpp)))
-    t = build_tables(ship, list(STEERED_FNS), omega, np.arange(0.0, 180.0001, 15.0), roll_damping="critical",
-                     progress=None)
-    p = tmp_path_factory.mktemp("three_speed_table") / "s175_three_speeds.npz"
-    save_tables(t, str(p))
-    return str(p)
 
 
 @pytest.fixture(scope="session")
