@@ -305,13 +305,23 @@ def _single_fn(args) -> float:
     return float(v[0])
 
 
-def _drifts(args):
+def _drifts(args, table=None):
+    """The --drift angles beta0 [deg] (None without --drift), each checked against the first-order limit or, with a
+    table, against the table's drift range (hydro.drift.Drift.checked: one rule for every path)."""
     if args.drift is None:
         return None
-    d = parse_float_list(args.drift, "--drift")
-    if np.any(np.abs(d) > 20):
-        raise CliError(f"--drift: drift angles must lie within +-20 deg (first-order theory), got {d[np.abs(d) > 20][0]:g}")
+    from hydro.drift import Drift, DriftRangeError
     from hydro.strip.drift_strip import drift_credibility
+
+    d = parse_float_list(args.drift, "--drift")
+    try:
+        for b in d:
+            if table is None:
+                Drift.checked(float(b))
+            else:
+                table.drift(float(b))
+    except DriftRangeError as exc:
+        raise CliError(f"--drift: {exc}") from None
 
     for msg in drift_credibility(d, 0.0):
         print(f"hydro: warning: {msg}", file=sys.stderr)
@@ -348,7 +358,7 @@ def _rao_from_tables(args, out):
     hi = _on_grid(_headings(args.heading), t.chi_deg, "--heading")
     lam = parse_float_list(args.wavelength_ratio, "--wavelength-ratio") if args.wavelength_ratio_given else t.lambda_over_l
     li = _on_grid(lam, t.lambda_over_l, "--wavelength-ratio")
-    drifts = _drifts(args)
+    drifts = _drifts(args, t)
     g = t.metadata["ship"]["g"]
     rows = []
     for b in (drifts if drifts is not None else [0.0]):
@@ -414,20 +424,21 @@ def cmd_coefficients(args, out=None):
     nul = parse_float_list(args.nu_l, "--nu-l")
     if np.any(nul <= 0):
         raise CliError("--nu-l: values must be > 0")
-    drifts = _drifts(args)
     if args.tables:
-        return _coefficients_from_tables(args, out, drifts)
+        return _coefficients_from_tables(args, out)
+    drifts = _drifts(args)
     sk = _seakeeping_from_args(args, drift=drifts is not None)
     rows = coefficient_table(sk, _headings(args.heading), nul, drifts)
     write_csv(rows, (["drift_deg"] if drifts is not None else []) + coefficient_columns(), out)
     return 0
 
 
-def _coefficients_from_tables(args, out, drifts):
+def _coefficients_from_tables(args, out):
     """hydro coefficients --tables: the table's A, B, F at its own frequencies (nu L = omega^2 L / g), any drift."""
     from hydro.strip.report import _coefficient_row, coefficient_columns, coefficient_scales
 
     t, f = _table_for_args(args)
+    drifts = _drifts(args, t)
     hi = _on_grid(_headings(args.heading), t.chi_deg, "--heading")
     meta = t.metadata["ship"]
     L, g = meta["lpp"], meta["g"]
@@ -618,8 +629,10 @@ def _add_ship_options(p):
     p.add_argument("--roll-damping-fraction", type=float, default=0.05, help="fraction of critical (default 0.05)")
     p.add_argument("--workers", type=int, default=None, help="worker processes for the 2D solves (default: all cores)")
     p.add_argument("--csv", action="store_true", help="print CSV (the default output)")
-    p.add_argument("--drift", default=None, help="drift angles beta0 [deg], the paper's sign (V0 = -U beta0): "
-                                                 "e.g. 5,0,-5,-10; adds a drift_deg column")
+    p.add_argument("--drift", default=None, help="drift angles beta0 [deg], the paper's sign (V0 = -U beta0, "
+                                                 "beta0 < 0 drifts to starboard): e.g. 5,0,-5,-10; within +-20 deg, "
+                                                 "with --tables within the table's drift range; adds a drift_deg "
+                                                 "column")
     p.add_argument("--tables", default=None, help="read a table file (hydro tables) instead of solving")
 
 

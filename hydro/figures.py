@@ -10,6 +10,7 @@ import os
 
 import numpy as np
 
+from hydro.drift import Drift
 from hydro.io_utils import atomic_savefig, atomic_write_csv
 from hydro.section.report import paper_figures_2d
 
@@ -122,7 +123,7 @@ def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", 
     ylab = {"sway": "|ξ2|/ha", "heave": "|ξ3|/ha", "roll": "|ξ4|/(ha ν)", "pitch": "|ξ5|/(ha ν)", "yaw": "|ξ6|/(ha ν)"}
 
     def amp(h, beta):
-        return motions[h].nondimensional_amplitudes(-U * np.radians(beta), g)
+        return motions[h].nondimensional_amplitudes(Drift(beta).lateral_velocity(U), g)
 
     def save(fig, stem, header, rows):
         png = os.path.join(out_dir, f"{stem}.png")

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hydro.drift import encounter_frequency
 from hydro.strip.motions import RigidBody, mass_matrix
 from hydro.section.solver import SectionSolver
 from hydro.strip.strip_theory import (_FORCE_MAP, SectionDatabase, check_encounter_range, following_sea_map, parallel_map,
@@ -220,7 +221,7 @@ class DriftStripModel:
         g = self.db.g
         omega, chi, negative = following_sea_map(omega, chi, self.U, g)  # omega_e0 < 0: the conjugate problem
         nu = omega**2 / g
-        w_e0 = omega + nu * self.U * np.cos(chi)
+        w_e0 = encounter_frequency(omega, nu, self.U, chi)
         check_encounter_range(self.db, w_e0, self.U)
         nu0 = transverse_wave_number(nu, chi)
         fk_grid, fd1, d1, fdt, dt = self._scattering(w_e0, nu, nu0)

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from hydro.drift import Drift
 from hydro.io_utils import atomic_savefig
 from hydro.strip.strip_theory import MODES
 
@@ -52,7 +53,7 @@ def drift_rao_table(motions_source, headings_deg, lambda_over_l, drifts_deg, lpp
     rows = []
     per_heading = {h: motions_source(omega, math.radians(h)) for h in headings_deg}
     for b in drifts_deg:
-        V0 = -speed * math.radians(b)
+        V0 = Drift(b).lateral_velocity(speed)
         for h in headings_deg:
             r = per_heading[h]
             xi = r.xi(V0)
@@ -108,7 +109,7 @@ def coefficient_table(sk, headings_deg, nu_l, drifts_deg=None):
             At = -Hh.real / w[:, None, None] ** 2
             Bt = Hh.imag / w[:, None, None]
             for b in drifts_deg:
-                tau = -sk.U * math.radians(b) * w / g
+                tau = Drift(b).tau(w, sk.U, g)
                 A = A1 + tau[:, None, None] * At
                 B = B1 + tau[:, None, None] * Bt
                 F = F1 + tau[:, None] * Ft

@@ -34,6 +34,7 @@ from scipy.interpolate import CubicSpline
 from threadpoolctl import threadpool_limits
 
 from hydro.constants import MODES  # noqa: F401  (re-exported)
+from hydro.drift import encounter_frequency
 from hydro.section.geometry import SectionContour
 from hydro.section.solver import SectionSolver
 
@@ -76,7 +77,7 @@ def following_sea_map(omega, chi, U, g):
     complex-conjugated; O(tau) results change sign as well (tau = V0 omega_e/g changes sign with omega_e)."""
     omega = np.asarray(omega, float)
     chi = np.asarray(chi, float)
-    omega_e = omega + omega**2 / g * U * np.cos(chi)
+    omega_e = encounter_frequency(omega, omega**2 / g, U, chi)
     neg = omega_e < 0
     return np.where(neg, -omega, omega), np.where(neg, chi + math.pi, chi), neg
 
@@ -319,7 +320,7 @@ class StripModel:
         g, rho, U = self.db.g, self.db.rho, self.U
         omega, chi, negative = following_sea_map(omega, chi, U, g)  # omega_e < 0: the conjugate problem
         nu = omega**2 / g
-        omega_e = omega + nu * U * np.cos(chi)
+        omega_e = encounter_frequency(omega, nu, U, chi)
         check_encounter_range(self.db, omega_e, U)
         nu0 = transverse_wave_number(nu, chi)
         n = omega.size

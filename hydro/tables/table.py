@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hydro import __version__
+from hydro.drift import Drift, DriftRangeError, table_drift_range_deg
 
 FORMAT = "hydro-drift-tables"
 FORMAT_VERSION = 1
@@ -46,6 +47,10 @@ _REQUIRED = {
 
 class TableError(ValueError):
     """A table file that is missing, corrupt or incompatible; the message names the file and the problem."""
+
+
+class TableDriftError(TableError, DriftRangeError):
+    """A drift angle outside the table's drift range (or not a finite number)."""
 
 
 def _progress(done, total, what, stream="stderr"):
@@ -123,12 +128,13 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
         A_inf[f] = _infinite_frequency_added_mass(db, sk.U)
         Z_cur[f] = _current_impedance(dm, grid)
         M, C = dm.M, dm.C
-    tau_per_beta = (-fns[:, None, None, None] * math.sqrt(g * ship.lpp) * np.radians(beta0_deg)[None, :, None, None]
-                    * omega_e0[:, None] / g)  # (nf, nb, nc, no)
+    speeds = fns * math.sqrt(g * ship.lpp)
+    tau_per_beta = np.stack([np.stack([Drift(b).tau(omega_e0[f], speeds[f], g) for b in beta0_deg])
+                             for f in range(nf)])  # (nf, nb, nc, no)
     xi = xi1[:, None] + tau_per_beta[..., None] * xi_tau[:, None]
     meta = _metadata(ship, sk0, roll_damping, grid)
     out = dict(omega=omega, lambda_over_l=2 * math.pi * g / omega**2 / ship.lpp, chi_deg=chi_deg, fn=fns,
-               speed=fns * math.sqrt(g * ship.lpp), beta0_deg=beta0_deg, omega_e0=omega_e0, A1=A1, B1=B1,
+               speed=speeds, beta0_deg=beta0_deg, omega_e0=omega_e0, A1=A1, B1=B1,
                A_tau=A_tau, B_tau=B_tau, F1=F1, F_tau=F_tau, xi1=xi1, xi_tau=xi_tau, xi=xi, M=M, C=C, B_visc=Bv,
                omega_grid=grid, A_grid=A_grid, B_grid=B_grid, A_inf=A_inf, Z_current_grid=Z_cur,
                metadata=np.array(json.dumps(meta, sort_keys=True)))
@@ -232,17 +238,27 @@ class DriftTables:
             return arrays[name]
         raise AttributeError(name)
 
+    @property
+    def drift_range_deg(self) -> tuple[float, float]:
+        """(lo, hi) [deg]: the drift angles this table serves (hydro.drift.table_drift_range_deg: its largest |beta0|
+        mirrored, 5 .. 20 deg). One rule for every reader of a table (hydro rao/coefficients --tables, the
+        time-domain model)."""
+        return table_drift_range_deg(self.arrays["beta0_deg"])
+
+    def drift(self, beta0_deg) -> Drift:
+        """A checked Drift within drift_range_deg; TableDriftError (a TableError and a DriftRangeError) otherwise."""
+        try:
+            return Drift.checked(beta0_deg, self.drift_range_deg, source=f"the drift range of the table {self.path!r}")
+        except DriftRangeError as exc:
+            raise TableDriftError(str(exc)) from None
+
     def tau(self, beta0_deg, fn_index: int = 0):
         """tau = V0 omega_e0 / g for a drift angle (deg): (n_chi, n_omega)."""
-        U = self.arrays["speed"][fn_index]
-        return -U * math.radians(beta0_deg) * self.arrays["omega_e0"][fn_index] / self.metadata["ship"]["g"]
+        return Drift(beta0_deg).tau(self.arrays["omega_e0"][fn_index], self.arrays["speed"][fn_index],
+                                    self.metadata["ship"]["g"])
 
     def check_beta(self, beta0_deg):
-        if not math.isfinite(beta0_deg):
-            raise TableError(f"drift angle beta0 = {beta0_deg} is not a finite number")
-        if abs(beta0_deg) > 20.0:
-            raise TableError(f"drift angle beta0 = {beta0_deg:g} deg is outside the range |beta0| <= 20 deg of a "
-                             "first-order drift expansion")
+        self.drift(beta0_deg)
 
     def motions(self, beta0_deg: float, fn_index: int = 0) -> np.ndarray:
         """xi = xi1 + tau xi_tau at any drift angle, (n_chi, n_omega, 5) complex."""

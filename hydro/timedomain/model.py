@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import lfilter  # imported here, not in run(): scipy.signal's first import takes ~0.3 s
 
+from hydro.drift import Drift, DriftRangeError, encounter_frequency
 from hydro.timedomain.memory import build_memory, hold_discretisation
 
 __all__ = ["ShipMotionModel", "ModelOutputs", "InputError", "check_finite", "foh_discretisation"]
@@ -182,7 +183,7 @@ class ShipMotionModel:
         init = self._initial
         self.t = 0.0
         self.heading = math.radians(self._check_heading(init["heading_deg"]))
-        self.beta0 = math.radians(self._check_beta(init["beta0_deg"]))
+        self._set_drift_value(self._check_beta(init["beta0_deg"]))
         self.north, self.east = float(init["north"]), float(init["east"])
         nm = self.memory.n_states
         self.state = np.zeros(10 + nm)
@@ -193,17 +194,25 @@ class ShipMotionModel:
 
     @property
     def max_drift_deg(self) -> float:
-        """The largest |beta0| accepted: the table's largest drift angle (its beta0_deg, mirrored: the tau-linear
-        terms serve both sides), at most 20 deg (first-order drift theory), at least 5 deg."""
-        b = np.abs(np.asarray(self.tables.beta0_deg, float))
-        return float(min(20.0, max(5.0, b.max() if b.size else 0.0)))
+        """The largest |beta0| accepted: the table's drift range (DriftTables.drift_range_deg)."""
+        return float(self.tables.drift_range_deg[1])
 
     def _check_beta(self, b):
+        """beta0_deg if it is a finite number within the table's drift range, else InputError naming both."""
         b = check_finite("drift angle beta0", b)
-        lim = self.max_drift_deg
-        if abs(b) > lim:
-            raise InputError(f"drift angle beta0 = {b} deg must be within +-{lim:g} deg (the table's drift range)")
-        return b
+        try:
+            return self.tables.drift(b).beta0_deg
+        except DriftRangeError as exc:
+            raise InputError(str(exc)) from None
+
+    def _set_drift_value(self, beta0_deg: float):
+        self.drift = Drift(beta0_deg)
+        self.beta0 = self.drift.beta0        # [rad]
+
+    @property
+    def V0(self) -> float:
+        """Lateral velocity V0 = -U beta0 [m/s] (eq. 3)."""
+        return self.drift.lateral_velocity(self.U)
 
     def _check_heading(self, h):
         return check_finite("heading", h)
@@ -231,7 +240,7 @@ class ShipMotionModel:
         Bd = mem.B_inf + self.B_visc
         if self.current_correction and self.beta0 != 0.0:
             dA, dB = self._current_matrices()
-            V0 = -self.U * self.beta0
+            V0 = self.V0
             Minf = Minf + V0 * dA
             Bd = Bd + V0 * dB
         Ctot = self.restoring_matrix()
@@ -267,7 +276,7 @@ class ShipMotionModel:
             return float(self.tables.omega_grid[self.tables.omega_grid.size // 2])
         c = self._components
         chi = self.heading - c.direction
-        we = c.omega + c.wavenumber * self.U * np.cos(chi)
+        we = encounter_frequency(c.omega, c.wavenumber, self.U, chi)
         p = c.amplitude**2
         return float(max(np.sum(p * np.abs(we)) / np.sum(p), self.tables.omega_grid[0]))
 
@@ -309,9 +318,9 @@ class ShipMotionModel:
         self.set_sea_state(None if sea is None else sea.components)
 
     def set_drift(self, beta0_deg: float):
-        b = math.radians(self._check_beta(beta0_deg))
-        if b != self.beta0:
-            self.beta0 = b
+        b = self._check_beta(beta0_deg)
+        if b != self.drift.beta0_deg:
+            self._set_drift_value(b)
             if self.current_correction:
                 self._discretise()
 
@@ -320,7 +329,7 @@ class ShipMotionModel:
 
     # ------------------------------------------------------------------ stepping
     def _course_velocity(self):
-        V0 = -self.U * self.beta0
+        V0 = self.V0
         ps = self.heading
         return self.U * math.cos(ps) - V0 * math.sin(ps), self.U * math.sin(ps) + V0 * math.cos(ps)
 
@@ -341,8 +350,8 @@ class ShipMotionModel:
         c = self._components
         chi = self.heading - c.direction
         F1, Ft = self._exc.at(chi)
-        we0 = c.omega + c.wavenumber * self.U * np.cos(chi)
-        tau = -self.U * self.beta0 * we0 / self.g
+        we0 = encounter_frequency(c.omega, c.wavenumber, self.U, chi)
+        tau = self.drift.tau(we0, self.U, self.g)
         return F1 + tau[:, None] * Ft
 
     def _amplitudes(self, t):
@@ -476,7 +485,7 @@ class ShipMotionModel:
         # wave-induced sway adds to the position along the ship's y axis (starboard)
         north = self.north - q[0] * math.sin(ps)
         east = self.east + q[0] * math.cos(ps)
-        V0 = -self.U * self.beta0
+        V0 = self.V0
         return ModelOutputs(t=self.t, north=north, east=east, down=float(q[1]), roll=float(q[2]),
                             pitch=float(q[3]), yaw=float(ps + q[4]), u=self.U, v=float(V0 + qd[0]),
                             w=float(qd[1]), p=float(qd[2]), q=float(qd[3]), r=float(qd[4]),

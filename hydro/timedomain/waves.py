@@ -42,9 +42,11 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+
 from scipy import integrate, special
 
 from hydro.constants import G_STD
+from hydro.drift import encounter_frequency  # noqa: F401  (re-exported: the one eq. 4)
 
 __all__ = ["G", "jonswap", "jonswap_dnv_factor", "pierson_moskowitz", "spreading_cos2s", "spreading_cdf",
            "spreading_ppf", "WaveComponents", "SeaState", "RegularWave", "IrregularSea", "CrossFade", "elevation",
@@ -296,16 +298,7 @@ def straight_course(t, U, heading_deg, X0=0.0, Y0=0.0):
     return X0 + U * t * math.cos(p), Y0 + U * t * math.sin(p)
 
 
-def encounter_frequency(omega, k, U, chi):
-    """omega_e = omega + k U cos(chi) (chi [rad], 0 = head waves; the strip theory's eq. 4).
-
-    Signed: in following seas (cos chi < 0) a ship faster than the waves' phase velocity along its course
-    (U |cos chi| > omega / k) overtakes them and omega_e < 0. The elevation at the ship is then
-    a cos(omega_e t + eps) = a cos(|omega_e| t - eps): the physical encounter frequency is |omega_e| and the complex
-    amplitude (of the waves and of any linear response) is conjugated. omega_e = 0 is a wave that moves with the ship.
-    """
-    return (np.asarray(omega, dtype=float) + np.asarray(k, dtype=float) * float(U)
-            * np.cos(np.asarray(chi, dtype=float)))
+# encounter_frequency(omega, k, U, chi): hydro.drift.encounter_frequency (eq. 4), re-exported here
 
 
 # --------------------------------------------------------------------------------------------------------------
