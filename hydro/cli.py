@@ -254,7 +254,8 @@ def cmd_figures(args, out=None):
     if any(w in (2, 3) for w in which):
         paths += figures_2d(args.out, which=[w for w in which if w in (2, 3)])
     if any(w >= 6 for w in which):
-        paths += figures_ship(args.out, which=[w for w in which if w >= 6], roll_damping=args.roll_damping)
+        paths += figures_ship(args.out, which=[w for w in which if w >= 6], roll_damping=args.roll_damping,
+                              encounter=_encounter(args))
     for path in paths:
         out.write(f"wrote {path}\n")
     return 0
@@ -350,34 +351,6 @@ def _table_for_args(args):
     return t, int(np.argmin(np.abs(t.fn - fn)))
 
 
-def _rao_from_tables(args, out):
-    from hydro.strip.report import RAO_ORDER, rao_columns
-    from hydro.strip.strip_theory import MODES
-
-    t, f = _table_for_args(args)
-    hi = _on_grid(_headings(args.heading), t.chi_deg, "--heading")
-    lam = parse_float_list(args.wavelength_ratio, "--wavelength-ratio") if args.wavelength_ratio_given else t.lambda_over_l
-    li = _on_grid(lam, t.lambda_over_l, "--wavelength-ratio")
-    drifts = _drifts(args, t)
-    g = t.metadata["ship"]["g"]
-    rows = []
-    for b in (drifts if drifts is not None else [0.0]):
-        xi = t.motions(float(b), f)
-        for h in hi:
-            for k in li:
-                nu = t.omega[k] ** 2 / g
-                row = ([b] if drifts is not None else []) + [t.chi_deg[h], t.lambda_over_l[k], t.omega[k],
-                                                             t.omega_e0[f, h, k]]
-                for m in RAO_ORDER:
-                    j = MODES.index(m)
-                    v = xi[h, k, j]
-                    row += [abs(v) / (nu if j >= 2 else 1.0), math.degrees(np.angle(v))]
-                rows.append(row)
-    cols = (["drift_deg"] if drifts is not None else []) + rao_columns()
-    write_csv(np.array(rows), cols, out)
-    return 0
-
-
 def _headings(text):
     h = parse_float_list(text, "--heading")
     if np.any(np.abs(h) > 360):
@@ -385,74 +358,74 @@ def _headings(text):
     return h
 
 
-def cmd_rao(args, out=None):
-    """Motion RAOs of a ship: one row per (heading, lambda/L), or per (drift, heading, lambda/L) with --drift."""
-    from hydro.strip.report import plot_rao, rao_columns, rao_table
+def _encounter(args) -> str:
+    """The drift treatment of the encounter-frequency shift (hydro.strip.response): exact unless
+    --paper-first-order asks for the paper's strict O(tau) result."""
+    return "first_order" if getattr(args, "paper_first_order", False) else "exact"
 
-    out = out or sys.stdout
-    args.wavelength_ratio_given = args.wavelength_ratio is not None
-    if args.wavelength_ratio is None:
-        args.wavelength_ratio = "0.3:2.0:0.05"
+
+def _response(args, omega_of_ship, headings_by_table):
+    """The FrequencyResponse of the solver or, with --tables, of the table; the checked drift angles."""
+    from hydro.strip.response import solver_response, table_response
+
     if args.tables:
-        return _rao_from_tables(args, out)
-    lam = parse_float_list(args.wavelength_ratio, "--wavelength-ratio")
-    if np.any(lam <= 0):
-        raise CliError("--wavelength-ratio: values must be > 0")
+        t, f = _table_for_args(args)
+        drifts = _drifts(args, t)
+        hi, oi = headings_by_table(t)
+        return table_response(t, f, hi, oi, drifts, _encounter(args))
     headings = _headings(args.heading)
     drifts = _drifts(args)
     sk = _seakeeping_from_args(args, drift=drifts is not None)
-    if drifts is not None:
-        from hydro.strip.report import drift_rao_table
+    return solver_response(sk, omega_of_ship(sk), headings, drifts, _encounter(args)), sk
 
-        dm = sk.drift_model()
-        rows = drift_rao_table(dm.motions, headings, lam, drifts, sk.ship.lpp, sk.ship.g, sk.U)
-        write_csv(rows, ["drift_deg"] + rao_columns(), out)
-        return 0
-    rows = rao_table(sk, headings, lam)
-    if args.csv or not args.plot:
-        write_csv(rows, rao_columns(), out)
-    if args.plot:
+
+def cmd_rao(args, out=None):
+    """Motion RAOs of a ship: one row per (heading, lambda/L), or per (drift, heading, lambda/L) with --drift."""
+    from hydro.strip.report import plot_rao
+    from hydro.strip.response import rao_columns, rao_rows
+
+    out = out or sys.stdout
+    given = args.wavelength_ratio is not None
+    lam = parse_float_list(args.wavelength_ratio if given else "0.3:2.0:0.05", "--wavelength-ratio")
+    if np.any(lam <= 0):
+        raise CliError("--wavelength-ratio: values must be > 0")
+
+    def by_table(t):
+        hi = _on_grid(_headings(args.heading), t.chi_deg, "--heading")
+        return hi, (_on_grid(lam, t.lambda_over_l, "--wavelength-ratio") if given else range(t.omega.size))
+
+    res = _response(args, lambda sk: np.sqrt(2 * math.pi * sk.ship.g / (lam * sk.ship.lpp)), by_table)
+    r, sk = res if isinstance(res, tuple) else (res, None)
+    rows = rao_rows(r)
+    cols = (["drift_deg"] if r.drift else []) + rao_columns()
+    if sk is None or r.drift or args.csv or not args.plot:
+        write_csv(rows, cols, out)
+    if args.plot and sk is not None and not r.drift:
         plot_rao(rows, args.plot, f"{sk.ship.name}, Fn = {sk.fn:g}, zero drift")
     return 0
 
 
 def cmd_coefficients(args, out=None):
-    """Added mass, damping and exciting forces against nu L in the paper's section 5 normalisation (--drift, --tables)."""
-    from hydro.strip.report import coefficient_columns, coefficient_table
+    """Added mass, damping and exciting forces against nu L in the paper's section 5 normalisation (--drift, --tables;
+    with --tables at the table's own frequencies, nu L = omega^2 L / g)."""
+    from hydro.strip.response import coefficient_columns, coefficient_rows
 
     out = out or sys.stdout
     nul = parse_float_list(args.nu_l, "--nu-l")
     if np.any(nul <= 0):
         raise CliError("--nu-l: values must be > 0")
-    if args.tables:
-        return _coefficients_from_tables(args, out)
-    drifts = _drifts(args)
-    sk = _seakeeping_from_args(args, drift=drifts is not None)
-    rows = coefficient_table(sk, _headings(args.heading), nul, drifts)
-    write_csv(rows, (["drift_deg"] if drifts is not None else []) + coefficient_columns(), out)
-    return 0
 
+    def by_table(t):
+        return _on_grid(_headings(args.heading), t.chi_deg, "--heading"), range(t.omega.size)
 
-def _coefficients_from_tables(args, out):
-    """hydro coefficients --tables: the table's A, B, F at its own frequencies (nu L = omega^2 L / g), any drift."""
-    from hydro.strip.report import _coefficient_row, coefficient_columns, coefficient_scales
-
-    t, f = _table_for_args(args)
-    drifts = _drifts(args, t)
-    hi = _on_grid(_headings(args.heading), t.chi_deg, "--heading")
-    meta = t.metadata["ship"]
-    L, g = meta["lpp"], meta["g"]
-    sa, sb, sf = coefficient_scales(L, g, meta["rho"], meta["volume"])
-    nul = t.omega**2 / g * L
-    rows = []
-    for b in (drifts if drifts is not None else [0.0]):
-        A, B, F = t.coefficients(float(b), f)
-        for h in hi:
-            for k in range(t.omega.size):
-                row = _coefficient_row(t.chi_deg[h], nul[k], L, t.omega[k], t.omega_e0[f, h, k], A[h, k], B[h, k],
-                                       F[h, k], sa, sb, sf)
-                rows.append(([b] if drifts is not None else []) + row)
-    write_csv(np.array(rows), (["drift_deg"] if drifts is not None else []) + coefficient_columns(), out)
+    res = _response(args, lambda sk: np.sqrt(sk.ship.g * (nul / sk.ship.lpp)), by_table)
+    if isinstance(res, tuple):  # the solver: rows per (heading, drift, nu L), at the requested nu L
+        rows = coefficient_rows(res[0], order="chi", nu_l=nul)
+        r = res[0]
+    else:
+        r = res
+        rows = coefficient_rows(r, order="beta0")
+    write_csv(rows, (["drift_deg"] if r.drift else []) + coefficient_columns(), out)
     return 0
 
 
@@ -636,6 +609,13 @@ def _add_ship_options(p):
     p.add_argument("--tables", default=None, help="read a table file (hydro tables) instead of solving")
 
 
+def _add_encounter_option(p):
+    p.add_argument("--paper-first-order", action="store_true",
+                   help="with --drift: the paper's strict first-order result about the encounter frequency without "
+                        "drift (default: the encounter-frequency shift taken exactly, only the lateral current "
+                        "linearised, as in the time-domain model; docs/theory/drift_strip.md section 7)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="hydro", description="Strip method for a laterally drifting ship in waves.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -669,12 +649,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--wavelength-ratio", default=None, help="lambda/L values: 'a,b' or 'start:stop:step' "
                                                           "(default 0.3:2.0:0.05; with --tables the table's)")
     r.add_argument("--plot", metavar="FILE.png", help="plot the amplitudes against lambda/L")
+    _add_encounter_option(r)
     r.set_defaults(func=cmd_rao)
 
     c = sub.add_parser("coefficients", help="3D added mass, damping, exciting forces vs nu L",
                        description=cmd_coefficients.__doc__)
     _add_ship_options(c)
     c.add_argument("--nu-l", default="1:20:0.5", help="nu L values (wave number times Lpp), default 1:20:0.5")
+    _add_encounter_option(c)
     c.set_defaults(func=cmd_coefficients)
 
     mm = sub.add_parser("memory", help="fluid-memory fit of a table file, per coupling", description=cmd_memory.__doc__)
@@ -711,6 +693,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--only", default=None, help="comma-separated figure numbers (default: all available)")
     f.add_argument("--roll-damping", choices=["ikeda", "critical", "none"], default="ikeda",
                    help="viscous roll damping of the S-175 figures (default ikeda)")
+    _add_encounter_option(f)
     f.set_defaults(func=cmd_figures)
 
     d = sub.add_parser("demo", help="the main job: verification table and plots", description=cmd_demo.__doc__)

@@ -95,12 +95,14 @@ SHIP_FIGURES = tuple(range(6, 16))
 DRIFTS = (5.0, 0.0, -5.0, -10.0)
 
 
-def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", workers=None) -> list[str]:
+def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", workers=None,
+                 encounter: str = "exact") -> list[str]:
     """Figs. 6-15 of the paper for the S-175 at Fn = 0.15 (chi = 0 and 90 deg, beta0 = 5, 0, -5, -10 deg).
 
     6/8: A22, A33, A55, A66, B22, B33, B55, B66 vs nu L (head/beam); 7/9: |F2|..|F6| vs lambda/L (head/beam);
     10: motions at beta0 = 0; 11/12: head-sea heave, pitch / sway, roll, yaw; 13/14: the same in beam waves;
     15: beam-sea motions against the drift angle at lambda/L = 0.7 and 1.2. Normalisation: docs/theory/drift_strip.md.
+    encounter: the drift treatment (hydro.strip.response); "first_order" is the paper's, as its figures were made.
     """
     import matplotlib
 
@@ -110,6 +112,7 @@ def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", 
     from hydro.ship import load_ship
     from hydro.strip.seakeeping import Seakeeping
     from hydro.strip.report import coefficient_columns, coefficient_table
+    from hydro.strip.response import _solver_impedance, drift_parts, drifting_motions
 
     os.makedirs(out_dir, exist_ok=True)
     sk = Seakeeping(load_ship("s175"), 0.15, roll_damping=roll_damping, drift=True, workers=workers)
@@ -118,12 +121,20 @@ def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", 
     written = []
     lam = np.round(np.arange(0.2, 2.0001, 0.025), 10)
     omega = np.sqrt(2 * np.pi * g / (lam * L))
-    motions = {h: dm.motions(omega, np.radians(h)) for h in (0.0, 90.0)}
+    parts = {h: drift_parts(dm, omega, np.radians(h)) for h in (0.0, 90.0)}
+    impedance_at = _solver_impedance(dm)
+
+    def motion_amplitudes(p, w, beta):
+        """|xi| per unit wave amplitude (rotations per unit wave slope) at drift angle beta, (n, 5)."""
+        xi = drifting_motions(p, dm.M, dm.C, Drift(beta).lateral_velocity(U), g, encounter, impedance_at)[1]
+        nu = w**2 / g
+        return np.abs(xi) / np.where(np.arange(5)[None, :] >= 2, nu[:, None], 1.0)
+
     modes = ["sway", "heave", "roll", "pitch", "yaw"]
     ylab = {"sway": "|ξ2|/ha", "heave": "|ξ3|/ha", "roll": "|ξ4|/(ha ν)", "pitch": "|ξ5|/(ha ν)", "yaw": "|ξ6|/(ha ν)"}
 
     def amp(h, beta):
-        return motions[h].nondimensional_amplitudes(Drift(beta).lateral_velocity(U), g)
+        return motion_amplitudes(parts[h], omega, beta)
 
     def save(fig, stem, header, rows):
         png = os.path.join(out_dir, f"{stem}.png")
@@ -139,7 +150,7 @@ def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", 
     for fig_no, h in ((6, 0.0), (8, 90.0)):
         if fig_no not in which:
             continue
-        rows = coefficient_table(sk, [h], nul, DRIFTS)
+        rows = coefficient_table(sk, [h], nul, DRIFTS, encounter=encounter)
         fig, axs = plt.subplots(2, 4, figsize=(15, 7))
         for ax, (ab, m) in zip(axs.ravel(), [(x, y) for x in "ab" for y in ("sway", "heave", "pitch", "yaw")]):
             c = cols.index(f"{ab}_{m}")
@@ -157,7 +168,7 @@ def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", 
         if fig_no not in which:
             continue
         nu_l = 2 * np.pi / lam
-        rows = coefficient_table(sk, [h], nu_l, DRIFTS)
+        rows = coefficient_table(sk, [h], nu_l, DRIFTS, encounter=encounter)
         fig, axs = plt.subplots(1, 5, figsize=(18, 3.8))
         for ax, m in zip(axs, modes):
             c = cols.index(f"f_{m}_amp")
@@ -210,8 +221,9 @@ def figures_ship(out_dir: str, which=SHIP_FIGURES, roll_damping: str = "ikeda", 
     if 15 in which:
         betas = np.arange(-10.0, 5.0001, 0.5)
         lams = (0.7, 1.2)
-        r = dm.motions(np.sqrt(2 * np.pi * g / (np.array(lams) * L)), np.radians(90.0))
-        amps = np.array([r.nondimensional_amplitudes(-U * np.radians(b), g) for b in betas])  # (beta, lam, mode)
+        w15 = np.sqrt(2 * np.pi * g / (np.array(lams) * L))
+        p15 = drift_parts(dm, w15, np.radians(90.0))
+        amps = np.array([motion_amplitudes(p15, w15, b) for b in betas])  # (beta, lam, mode)
         panels = [(m, f"{m}, χ = 90°, Fn = 0.15",
                    [(f"λ/L = {lv:g}", f"{m}_lam{lv:g}", amps[:, k, modes.index(m)]) for k, lv in enumerate(lams)])
                   for m in modes]

@@ -137,3 +137,29 @@ def test_time_domain_follows_a_wave_overtaken_by_the_ship(tmp_path):
                 (chi_deg, xi_td, np.conj(xi_fd))
             checked += int(big.sum())
     assert checked >= 6
+
+
+def test_drift_terms_of_an_overtaken_wave_give_the_same_real_response_in_both_descriptions(sk, dm):
+    """A wave overtaken by the ship, (omega, chi) with omega_e0 < 0, is the same physical wave as (-omega, chi + pi)
+    with encounter frequency -omega_e0 > 0 (its complex amplitudes conjugated). The drift enters through
+    tau = V0 omega_e0 / g, which has opposite signs in the two descriptions, so the real force and motion at a
+    lateral velocity V0, Re[(X1 + tau X_tau) e^{i omega_e0 t}], must agree only if X_tau maps with -conj (not
+    +conj): checked for F1 + tau F_tau and xi1 + tau xi_tau at Fn 0.3, beta0 = -10 deg (V0 = 2.2 m/s), every DOF,
+    to 1e-9 of the largest."""
+    g, U = dm.db.g, dm.U
+    V0 = -U * math.radians(-10.0)
+    w = _omega(sk, [0.25, 0.3])
+    for chi in np.radians([180.0, 165.0, 150.0]):
+        a = dm.motions(w, chi)
+        b = dm.motions(-w, chi + math.pi)
+        assert np.all(a.omega_e0 < 0) and np.allclose(b.omega_e0, -a.omega_e0, rtol=1e-12)
+        ta, tb = V0 * a.omega_e0 / g, V0 * b.omega_e0 / g
+        t = np.linspace(0.0, 30.0, 7)
+        for Xa, Xb in (((a.F1, a.F_tau), (b.F1, b.F_tau)), ((a.xi1, a.xi_tau), (b.xi1, b.xi_tau))):
+            za = Xa[0] + ta[:, None] * Xa[1]
+            zb = Xb[0] + tb[:, None] * Xb[1]
+            ra = np.real(za[:, None, :] * np.exp(1j * a.omega_e0[:, None, None] * t[None, :, None]))
+            rb = np.real(zb[:, None, :] * np.exp(1j * b.omega_e0[:, None, None] * t[None, :, None]))
+            drift_part = np.abs(ta[:, None] * Xa[1]).max()
+            assert drift_part > 1e-3 * np.abs(za).max()      # the drift terms are not negligible here
+            assert np.abs(ra - rb).max() < 1e-9 * np.abs(za).max()

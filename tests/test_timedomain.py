@@ -98,9 +98,9 @@ def test_inputs_are_validated(tables):
 def test_regular_wave_with_drift_matches_the_frequency_domain(tables, chi_deg, lam_idx):
     """beta0 = -10 deg: the time-domain model (true encounter frequency, tau-linear excitation, lateral-current
     impedance) against the frequency-domain solution of the same equations at the true encounter frequency
-    (0.5 %); and, in head and beam waves, against the tables' first-order RAO xi1 + tau xi_tau (1 %). At 135 deg
-    the encounter frequency is shifted onto the roll resonance, where the first-order expansion of the tables is
-    not accurate (the time-domain model keeps the exact shift): docs/theory/timedomain.md."""
+    (0.5 %); and against the tables' RAO with the same (exact) treatment of the encounter-frequency shift (1 %),
+    which at 135 deg, where the drift shifts the encounter frequency onto the roll resonance, differs from the
+    paper's first-order xi1 + tau xi_tau by 5-12 % (docs/theory/drift_strip.md section 7)."""
     beta = -10.0
     h = list(tables.chi_deg).index(chi_deg)
     w = tables.omega[lam_idx]
@@ -120,9 +120,10 @@ def test_regular_wave_with_drift_matches_the_frequency_domain(tables, chi_deg, l
     xi_fd = np.linalg.solve(Z, tables.F1[0, h, lam_idx] + tau * tables.F_tau[0, h, lam_idx])
     scale = np.abs(xi_fd).max()
     assert np.abs(xi_td - xi_fd).max() < 5e-3 * scale
-    if chi_deg in (0.0, 90.0):
-        ref = tables.motions(beta)[h, lam_idx]
-        assert np.abs(np.abs(xi_td) - np.abs(ref)).max() < 1e-2 * np.abs(ref).max()
+    from hydro.strip.response import table_response
+
+    ref = table_response(tables, 0, [h], [lam_idx], [beta], "exact").xi[0, 0, 0]
+    assert np.abs(np.abs(xi_td) - np.abs(ref)).max() < 1e-2 * np.abs(ref).max()
 
 
 @pytest.fixture(scope="module")

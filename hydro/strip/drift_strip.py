@@ -96,7 +96,8 @@ class DriftMotions:
     F_tau: np.ndarray
     H_tau: np.ndarray           # (n, 5, 5)
     A1: np.ndarray
-    B1: np.ndarray
+    B1: np.ndarray              # hydrodynamic damping (the motions used B1 + B_visc)
+    B_visc: np.ndarray          # viscous (roll) damping at omega_e0, (n, 5, 5)
 
     def tau(self, V0: float) -> np.ndarray:
         return V0 * self.tau_per_v0
@@ -165,22 +166,37 @@ class DriftStripModel:
         nu0 = np.where(negative, -1.0, 1.0) * np.broadcast_to(np.asarray(nu0, float), w_signed.shape)
         w = np.abs(w_signed)
         g = self.db.g
+        H1, dZ_dV, dZ_dw = self._impedance_parts(w, frequency_derivative=True)
+        A1 = -H1.real / w[:, None, None] ** 2
+        B1 = H1.imag / w[:, None, None]
+        H_tau = (g / w)[:, None, None] * (dZ_dV + nu0[:, None, None] * dZ_dw)
+        H_tau[negative] = -np.conj(H_tau[negative])
+        return A1, B1, H_tau
+
+    def current_impedance(self, omega_e):
+        """dZ/dV0 at fixed encounter frequency omega_e > 0, (n, 5, 5) complex: the lateral-current part of the O(tau)
+        radiation impedance alone (no frequency shift; per unit V0 [m/s])."""
+        w = np.abs(np.atleast_1d(np.asarray(omega_e, float)))
+        return self._impedance_parts(w, frequency_derivative=False)[1]
+
+    def _impedance_parts(self, w, frequency_derivative: bool):
+        """(H1, dZ/dV0|_w, dZ/dw|_V0) at encounter frequencies w > 0: the zero-drift radiation impedance
+        -w^2 A1 + i w B1, the current part, and (if asked, else None) the frequency derivative of the whole Z."""
+        g = self.db.g
         c1 = self.db.coefficient(w).transpose(1, 0, 2, 3)
         dc = self.db.drift_coefficient(w).transpose(1, 0, 2, 3, 4)  # (n, n_sections, 3 parts, 3, 3)
         c_cur, c_cur_pot, c_tau1 = dc[:, :, 0], dc[:, :, 1], dc[:, :, 2]
         T0 = self._T0(w)
         H1 = self._integrate(w, c1, c1, T0)
-        A1 = -H1.real / w[:, None, None] ** 2
-        B1 = H1.imag / w[:, None, None]
         wg = (w / g)[:, None, None, None]
         dZ_dV = self._integrate(w, wg * c_cur, wg * c_cur_pot, T0) + self._integrate(w, c1, c1, self._TV(w.size))
+        if not frequency_derivative:
+            return H1, dZ_dV, None
         c1p = wg * c_tau1
         dZ_dw = (-2 * w[:, None, None] * self.M[None]
                  + self._integrate(w, c1, np.zeros_like(c1), T0, lever_force=lambda L: 1j * L)
                  + self._integrate(w, c1p, c1p, T0) + self._integrate(w, c1, c1, self._dT0(w)))
-        H_tau = (g / w)[:, None, None] * (dZ_dV + nu0[:, None, None] * dZ_dw)
-        H_tau[negative] = -np.conj(H_tau[negative])
-        return A1, B1, H_tau
+        return H1, dZ_dV, dZ_dw
 
     # ------------------------------------------------------------------ exciting forces
     def _scattering(self, omega_e0, nu, nu0):
@@ -251,13 +267,11 @@ class DriftStripModel:
         omega_b, chi_b = omega_b.ravel().astype(float), chi_b.ravel().astype(float)
         nu0 = transverse_wave_number(omega_b**2 / self.db.g, chi_b)
         A1, B1, H_tau = self.radiation(w, nu0)
-        if self.B_visc is not None:
-            Bv = self.B_visc(np.abs(w))
-            B1 = B1 + Bv
+        Bv = self.B_visc(np.abs(w)) if self.B_visc is not None else np.zeros_like(B1)
         ww = w[:, None, None]
-        Z1 = -(ww**2) * (self.M[None] + A1) + 1j * ww * B1 + self.C[None]
+        Z1 = -(ww**2) * (self.M[None] + A1) + 1j * ww * (B1 + Bv) + self.C[None]
         xi1 = np.linalg.solve(Z1, F1[:, :, None])[:, :, 0]
         rhs = Ft - np.einsum("nij,nj->ni", H_tau, xi1)
         xi_tau = np.linalg.solve(Z1, rhs[:, :, None])[:, :, 0]
         return DriftMotions(omega=omega_b, chi=chi_b, omega_e0=w, tau_per_v0=w / self.db.g, xi1=xi1, xi_tau=xi_tau,
-                            F1=F1, F_tau=Ft, H_tau=H_tau, A1=A1, B1=B1)
+                            F1=F1, F_tau=Ft, H_tau=H_tau, A1=A1, B1=B1, B_visc=Bv)

@@ -17,6 +17,8 @@ loading condition, the solver version and settings (JSON in `metadata`), and
     M, C [5, 5]; B_visc [n_fn, n_chi, n_omega, 5, 5] (viscous roll damping used)
     radiation grid for the time-domain model: omega_grid [n_grid], A_grid, B_grid [n_fn, n_grid, 5, 5],
     A_inf [n_fn, 5, 5], Z_current_grid [n_fn, n_grid, 5, 5] complex (dZ/dV0 at fixed frequency: the current part)
+    B_visc_grid [n_fn, n_grid, 5, 5] (optional; tables written before it have none): viscous damping on omega_grid,
+    for the drift's exact encounter-frequency shift (hydro.strip.response)
 
 The O(tau) motion equation is Z1 xi_tau = F_tau - (H_hyd,tau - 2 g nu0 M) xi1 (docs/theory/drift_strip.md).
 """
@@ -44,6 +46,8 @@ _REQUIRED = {
     "Z_current_grid": 4,
 }
 
+_OPTIONAL = {"B_visc_grid": 4}
+
 
 class TableError(ValueError):
     """A table file that is missing, corrupt or incompatible; the message names the file and the problem."""
@@ -69,6 +73,7 @@ def _progress(done, total, what, stream="stderr"):
 def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), roll_damping="ikeda",
                  workers=None, progress="stderr", omega_grid_n: int = 96):
     """Compute the tables for a ship (hydro.ship.Ship). Returns a dict of arrays (see the module docstring)."""
+    from hydro.strip.response import first_order_coefficients
     from hydro.strip.seakeeping import Seakeeping
     from hydro.strip.strip_theory import StripModel, transverse_wave_number
 
@@ -95,6 +100,7 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
     F1 = np.zeros(shape + (5,), complex); F_tau = np.zeros_like(F1); xi1 = np.zeros_like(F1); xi_tau = np.zeros_like(F1)
     A_grid = np.zeros((nf, grid.size, 5, 5)); B_grid = np.zeros_like(A_grid)
     Z_cur = np.zeros((nf, grid.size, 5, 5), complex)
+    Bv_grid = np.zeros((nf, grid.size, 5, 5))
     A_inf = np.zeros((nf, 5, 5))
     # one section database (radiation + O(tau) radiation) on the wide grid serves all speeds
     _progress(0, 1, "2D sections (radiation, drift)", progress)
@@ -110,15 +116,13 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
         r = dm.motions(W.ravel(), CH.ravel())
         _progress(1, 1, f"Fn {fn:g}: scattering + motions", progress)
         nu0 = transverse_wave_number(r.omega**2 / g, r.chi)
-        H_hyd = r.H_tau + 2 * g * nu0[:, None, None] * dm.M[None]
-        w = r.omega_e0[:, None, None]
         omega_e0[f] = r.omega_e0.reshape(nc, no)
         A1[f] = r.A1.reshape(nc, no, 5, 5)
-        bv = sk.viscous_roll_damping(r.omega_e0)
-        B1[f] = (r.B1 - bv).reshape(nc, no, 5, 5)   # hydrodynamic damping; the viscous part separately
-        Bv[f] = bv.reshape(nc, no, 5, 5)
-        A_tau[f] = (-H_hyd.real / w**2).reshape(nc, no, 5, 5)
-        B_tau[f] = (H_hyd.imag / w).reshape(nc, no, 5, 5)
+        B1[f] = r.B1.reshape(nc, no, 5, 5)   # hydrodynamic damping; the viscous part separately
+        Bv[f] = r.B_visc.reshape(nc, no, 5, 5)
+        At, Bt = first_order_coefficients(r.H_tau, nu0, r.omega_e0, dm.M, g)
+        A_tau[f] = At.reshape(nc, no, 5, 5)
+        B_tau[f] = Bt.reshape(nc, no, 5, 5)
         F1[f] = r.F1.reshape(nc, no, 5)
         F_tau[f] = r.F_tau.reshape(nc, no, 5)
         xi1[f] = r.xi1.reshape(nc, no, 5)
@@ -127,6 +131,7 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
         A_grid[f], B_grid[f] = Ag, Bg
         A_inf[f] = _infinite_frequency_added_mass(db, sk.U)
         Z_cur[f] = _current_impedance(dm, grid)
+        Bv_grid[f] = sk.viscous_roll_damping(grid)
         M, C = dm.M, dm.C
     speeds = fns * math.sqrt(g * ship.lpp)
     tau_per_beta = np.stack([np.stack([Drift(b).tau(omega_e0[f], speeds[f], g) for b in beta0_deg])
@@ -136,7 +141,7 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
     out = dict(omega=omega, lambda_over_l=2 * math.pi * g / omega**2 / ship.lpp, chi_deg=chi_deg, fn=fns,
                speed=speeds, beta0_deg=beta0_deg, omega_e0=omega_e0, A1=A1, B1=B1,
                A_tau=A_tau, B_tau=B_tau, F1=F1, F_tau=F_tau, xi1=xi1, xi_tau=xi_tau, xi=xi, M=M, C=C, B_visc=Bv,
-               omega_grid=grid, A_grid=A_grid, B_grid=B_grid, A_inf=A_inf, Z_current_grid=Z_cur,
+               omega_grid=grid, A_grid=A_grid, B_grid=B_grid, A_inf=A_inf, Z_current_grid=Z_cur, B_visc_grid=Bv_grid,
                metadata=np.array(json.dumps(meta, sort_keys=True)))
     return out
 
@@ -156,8 +161,7 @@ def _infinite_frequency_added_mass(db, U):
 
 def _current_impedance(dm, grid):
     """dZ/dV0 at fixed frequency on the grid (the lateral-current part of the O(tau) impedance, no frequency shift)."""
-    A1, B1, H = dm.radiation(grid, np.zeros_like(grid))
-    return H * (grid / dm.db.g)[:, None, None]  # H_tau = (g/w) dZ/dV0 at nu0 = 0
+    return dm.current_impedance(grid)
 
 
 def _metadata(ship, sk, roll_damping, grid):
@@ -216,6 +220,9 @@ def _validate(d: dict, path: str) -> dict:
             raise TableError(f"table file {path!r}: array {k!r} has {a.ndim} dimensions, expected {nd}")
         if not np.all(np.isfinite(a)):
             raise TableError(f"table file {path!r}: array {k!r} contains NaN or inf")
+    for k, nd in _OPTIONAL.items():
+        if k in d and (np.asarray(d[k]).ndim != nd or not np.all(np.isfinite(d[k]))):
+            raise TableError(f"table file {path!r}: array {k!r} must have {nd} dimensions of finite numbers")
     nf, nc, no = d["fn"].size, d["chi_deg"].size, d["omega"].size
     if d["omega_e0"].shape != (nf, nc, no) or d["xi1"].shape != (nf, nc, no, 5):
         raise TableError(f"table file {path!r}: array shapes do not match the coordinates (fn, chi, omega)")

@@ -261,7 +261,9 @@ class ShipMotionModel:
 
     def _current_matrices(self):
         """The lateral-current change of the radiation impedance per unit V0, -w^2 dA + i w dB = Z_current(w), taken
-        at the reference frequency (the mean encounter frequency of the sea state, weighted by energy)."""
+        at the reference frequency: the mean true encounter frequency |omega_e0 + nu0 V0| of the sea state, weighted
+        by energy (for a regular wave its encounter frequency, where the frequency domain evaluates it as well:
+        hydro.strip.response, encounter="exact")."""
         t = self.tables
         grid = t.omega_grid
         Z = t.Z_current_grid[self.fn_index]
@@ -276,7 +278,7 @@ class ShipMotionModel:
             return float(self.tables.omega_grid[self.tables.omega_grid.size // 2])
         c = self._components
         chi = self.heading - c.direction
-        we = encounter_frequency(c.omega, c.wavenumber, self.U, chi)
+        we = self.drift.encounter_frequency(c.omega, c.wavenumber, self.U, chi)  # the true omega_e0 + nu0 V0
         p = c.amplitude**2
         return float(max(np.sum(p * np.abs(we)) / np.sum(p), self.tables.omega_grid[0]))
 
