@@ -59,6 +59,21 @@ def main():
               f"{1e3 * t13:19.3f} {1e3 * (t13d - t13):9.3f} {(t13d - t13) / t1:6.2f}")
     print("ratio = extra O(tau) cost / zero-drift solve with 1 diffraction problem; goals: zero drift <= 1 ms at 40 panels,"
           " 13-heading O(tau) ratio <= 2")
+    # the section database's Richardson extrapolation of the O(tau) parts: one more drift solve at n/1.5 panels
+    from hydro.strip.strip_theory import drift_coarse_panels
+
+    print("\nO(tau) parts converged by Richardson extrapolation (n and n/1.5 panels), 13 headings, per section per "
+          "frequency [ms]")
+    print(f"{'panels':>6s} {'n/1.5':>6s} {'drift at n':>11s} {'+ drift at n/1.5':>17s} {'extra':>6s}")
+    for n in (30, 40, 80):
+        nc = drift_coarse_panels(n)
+        sf, sc = SectionSolver(contour, n_panels=n), SectionSolver(contour, n_panels=nc)
+        om = omegas[3]
+        K = om**2 / 9.81
+        waves = np.c_[np.full(13, K), K * np.sin(headings)]
+        tf = per_call(lambda: sf.solve(om, waves=waves, drift=True))
+        tc = per_call(lambda: sc.solve(om, waves=waves, drift=True))
+        print(f"{n:6d} {nc:6d} {1e3 * tf:11.3f} {1e3 * tc:17.3f} {tc / tf:6.2f}")
 
 
 if __name__ == "__main__":

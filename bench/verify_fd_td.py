@@ -1,4 +1,4 @@
-"""Verification: the frequency and time domains agree under drift (docs/theory/timedomain.md section 6).
+"""Verification: the frequency and time domains agree under drift (docs/theory/timedomain.md section 5).
 
 Builds an S-175 table (Fn 0.15, lambda/L 0.4-3.0 at 9 frequencies, headings 0-180 deg every 15 deg, drift angles
 5, 0, -5, -10 deg, roll damping as chosen), and prints, per DOF x beta0 x chi x lambda/L:
@@ -126,13 +126,13 @@ def main(argv=None):
     sk_i = Seakeeping(ship, 0.15, roll_damping="ikeda", drift=True)
     r_ex = solver_response(sk_i, w, [90.0], [-10.0], "exact")
     r_fo = solver_response(sk_i, w, [90.0], [-10.0], "first_order")
-    print("\nbeam waves, beta0 = -10 deg, Ikeda roll damping: hydro rao --drift=-10 (exact) against "
-          "--paper-first-order, (first order - exact)/exact")
+    print("\nbeam waves, beta0 = -10 deg, Ikeda roll damping: hydro rao --drift=-10 (exact shift, = the time domain) "
+          "against --paper-first-order: (exact - first order)/first order")
     for k, T in enumerate(periods):
         a_ex, a_fo = np.abs(r_ex.xi[0, 0, k]), np.abs(r_fo.xi[0, 0, k])
         print(f"  T {T:5.2f} s (lambda/L {2 * math.pi * g / w[k]**2 / ship.lpp:.3f}): omega_e0 "
               f"{r_fo.omega_e[0, 0, k]:.3f}, true omega_e {r_ex.omega_e[0, 0, k]:.3f} rad/s; "
-              + ", ".join(f"{d} {100 * (a_fo[m] - a_ex[m]) / a_ex[m]:+.1f} %" for m, d in enumerate(DOFS)))
+              + ", ".join(f"{d} {100 * (a_ex[m] - a_fo[m]) / a_fo[m]:+.1f} %" for m, d in enumerate(DOFS)))
 
 if __name__ == "__main__":
     main()

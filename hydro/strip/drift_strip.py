@@ -34,8 +34,9 @@ import numpy as np
 from hydro.drift import encounter_frequency
 from hydro.strip.motions import RigidBody, mass_matrix
 from hydro.section.solver import SectionSolver
-from hydro.strip.strip_theory import (_FORCE_MAP, SectionDatabase, check_encounter_range, following_sea_map, parallel_map,
-                    section_displacement_map, section_velocity_matrix, transverse_wave_number)
+from hydro.strip.strip_theory import (_FORCE_MAP, SectionDatabase, check_encounter_range, drift_coarse_panels,
+                                     following_sea_map, parallel_map, richardson, section_displacement_map,
+                                     section_velocity_matrix, transverse_wave_number)
 
 __all__ = ["DriftStripModel", "DriftMotions", "lagrange_stencil", "drift_credibility"]
 
@@ -72,13 +73,20 @@ def lagrange_stencil(grid: np.ndarray, x: np.ndarray, order: int = 4):
 
 
 def _scatter_section(args):
-    contour, n_panels, omegas, rho, g, roll_centre_z, jobs = args
+    contour, n_panels, omegas, rho, g, roll_centre_z, jobs = args[:7]
+    extrapolate = args[7] if len(args) > 7 else True
     s = SectionSolver(contour, n_panels=n_panels, rho=rho, g=g, roll_centre_z=roll_centre_z)
+    sc = SectionSolver(contour, n_panels=drift_coarse_panels(n_panels), rho=rho, g=g,
+                       roll_centre_z=roll_centre_z) if extrapolate else None
     out = {}
     for k, waves in jobs.items():
         r = s.solve(omegas[k], waves=waves, drift=True)
-        out[k] = (r.froude_krylov, r.diffraction, r.diffraction / (1j * omegas[k]), r.drift.excitation_tau,
-                  r.drift.scattering_integral_tau)
+        f_tau, d_tau = r.drift.excitation_tau, r.drift.scattering_integral_tau
+        if sc is not None:  # the O(tau) parts: Richardson from n and n/1.5 panels (strip_theory.richardson)
+            rc = sc.solve(omegas[k], waves=waves, drift=True).drift
+            f_tau = richardson(f_tau, rc.excitation_tau, s.panels.n, sc.panels.n)
+            d_tau = richardson(d_tau, rc.scattering_integral_tau, s.panels.n, sc.panels.n)
+        out[k] = (r.froude_krylov, r.diffraction, r.diffraction / (1j * omegas[k]), f_tau, d_tau)
     return out
 
 
@@ -215,7 +223,7 @@ class DriftStripModel:
         waves_k = {k: np.c_[nu[ms], nu0[ms]] for k, ms in needs.items()}
         for si, sec in enumerate(wet):
             jobs_per_section.append((db.sections.contours[sec], db.panel_counts[si], db.omegas, db.rho, db.g,
-                                     db.roll_centre_z, waves_k))
+                                     db.roll_centre_z, waves_k, db.drift_extrapolation))
         results = parallel_map(_scatter_section, jobs_per_section, self.workers)
         out = [np.zeros((n, self.x.size, 3), complex) for _ in range(5)]
         for sec, res in zip(wet, results):

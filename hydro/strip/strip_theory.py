@@ -151,9 +151,30 @@ def parallel_map(fn, jobs, workers):
         return [fn(j) for j in jobs]
 
 
+DRIFT_PANEL_RATIO = 1.5
+
+
+def drift_coarse_panels(n_panels: int) -> int:
+    """The coarser panel count of the O(tau) parts' Richardson extrapolation: n / DRIFT_PANEL_RATIO, even, >= 12."""
+    m = int(round(n_panels / DRIFT_PANEL_RATIO))
+    return max(m + (m % 2), 12)
+
+
+def richardson(fine, coarse, n_fine: int, n_coarse: int):
+    """Extrapolation to infinitely many panels of a quantity with an error ~ n^-2 (constant panels, collocation at the
+    midpoints): (r^2 fine - coarse)/(r^2 - 1), r = n_fine/n_coarse (docs/theory/drift_section.md, convergence)."""
+    r2 = (n_fine / n_coarse) ** 2
+    return (r2 * np.asarray(fine) - np.asarray(coarse)) / (r2 - 1.0)
+
+
 def _solve_section(args):
-    contour, n_panels, omegas, rho, g, roll_centre_z, drift = args
+    contour, n_panels, omegas, rho, g, roll_centre_z, drift = args[:7]
+    extrapolate = drift and (args[7] if len(args) > 7 else True)
     s = SectionSolver(contour, n_panels=n_panels, rho=rho, g=g, roll_centre_z=roll_centre_z)
+    sc = None
+    if extrapolate:
+        n_c = drift_coarse_panels(n_panels)
+        sc = SectionSolver(contour, n_panels=n_c, rho=rho, g=g, roll_centre_z=roll_centre_z)
     nw = len(omegas)
     a = np.zeros((nw, 3, 3))
     b = np.zeros((nw, 3, 3))
@@ -165,6 +186,10 @@ def _solve_section(args):
         if drift:
             dr[k, 0], dr[k, 1], dr[k, 2] = (r.drift.radiation_tau0, r.drift.radiation_potential_tau0,
                                             r.drift.radiation_tau1)
+            if sc is not None:  # the O(tau) parts converge like n^-2: Richardson from n and n/1.5 panels
+                rc = sc.solve(w, drift=True).drift
+                coarse = np.stack([rc.radiation_tau0, rc.radiation_potential_tau0, rc.radiation_tau1])
+                dr[k] = richardson(dr[k], coarse, s.panels.n, sc.panels.n)
     a_inf = s.infinite_frequency_added_mass()
     return a, b, phi, a_inf, s.panels, dr
 
@@ -186,6 +211,7 @@ class SectionDatabase:
     workers: int | None = None
     drift: bool = False
     panel_counts: list = field(default_factory=list)
+    drift_extrapolation: bool = True   # O(tau) parts Richardson-extrapolated in the panel count (n and n/1.5)
 
     def __post_init__(self):
         self.omegas = np.asarray(self.omegas, float)
@@ -199,7 +225,8 @@ class SectionDatabase:
             c = self.sections.contours[k]
             n = panels_for_section(c, K_max)
             self.panel_counts.append(n)
-            jobs.append((c, n, self.omegas, self.rho, self.g, self.roll_centre_z, self.drift))
+            jobs.append((c, n, self.omegas, self.rho, self.g, self.roll_centre_z, self.drift,
+                         self.drift_extrapolation))
         workers = self.workers if self.workers is not None else (os.cpu_count() or 1)
         results = parallel_map(_solve_section, jobs, workers)
         ns = self.sections.x.size

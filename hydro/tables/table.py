@@ -185,7 +185,9 @@ def _metadata(ship, sk, roll_damping, grid):
         "settings": {"roll_damping": roll_damping, "roll_amplitude_rad": sk.roll_amplitude,
                      "panels": list(map(int, sk.database.panel_counts)), "section_grid_n": int(grid.size),
                      "section_grid_range": [float(grid[0]), float(grid[-1])], "irregular_frequencies": "extended BC",
-                     "strip_theory": "STF/NSM without end terms", "drift": "first order in tau"},
+                     "strip_theory": "STF/NSM without end terms", "drift": "first order in tau",
+                     "drift_panel_extrapolation": ("Richardson from n and n/1.5 panels (O(tau) parts)"
+                                                   if sk.database.drift_extrapolation else "none")},
     }
 
 

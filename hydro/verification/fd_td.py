@@ -1,4 +1,4 @@
-"""The frequency and time domains under drift, side by side (docs/theory/timedomain.md section 6).
+"""The frequency and time domains under drift, side by side (docs/theory/timedomain.md section 5).
 
 For a table and its fitted fluid memory, per (beta0, chi, omega):
   - ``td_steady_state``: the time-domain model (hydro.timedomain.model) in a regular wave of unit amplitude, its
