@@ -174,3 +174,32 @@ def test_time_domain_steady_state_equals_the_frequency_domain_every_dof(table, m
             judged_total += int(judged.sum())
     print(f"beta0 {beta:g}: worst error per DOF (sway, heave, roll, pitch, yaw) {np.round(100 * worst, 3)} %")
     assert judged_total >= 60
+
+
+def test_cli_rao_and_coefficients_use_the_one_response(table, small_table_path, capsys):
+    """hydro rao/coefficients --tables: the exact shift by default (rows at the true encounter frequency), the
+    table's first-order xi1 + tau xi_tau with --paper-first-order; a drift outside the table's range is refused
+    (exit 2, message naming the range and the table)."""
+    from hydro.cli import main
+
+    def rows(argv):
+        assert main(argv) == 0
+        lines = capsys.readouterr().out.strip().splitlines()
+        return lines[0].split(","), np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+
+    base = ["rao", "--tables", small_table_path, "--fn", "0.15", "--heading", "90", "--drift=-10"]
+    cols, ex = rows(base)
+    _, fo = rows(base + ["--paper-first-order"])
+    h = list(table.chi_deg).index(90.0)
+    nu = table.omega**2 / 9.81
+    r_ex = table_response(table, 0, [h], None, [-10.0], "exact")
+    assert np.allclose(ex[:, cols.index("omega_e")], r_ex.omega_e[0, 0], rtol=1e-7)
+    assert np.allclose(fo[:, cols.index("omega_e")], table.omega_e0[0, h], rtol=1e-7)
+    assert np.allclose(ex[:, cols.index("roll_amp")], np.abs(r_ex.xi[0, 0, :, 2]) / nu, rtol=1e-7)
+    assert np.allclose(fo[:, cols.index("roll_amp")], np.abs(table.motions(-10.0)[h, :, 2]) / nu, rtol=1e-7)
+    assert np.abs(ex[:, cols.index("roll_amp")] / fo[:, cols.index("roll_amp")] - 1).max() > 0.03  # they differ
+    ccols, cx = rows(["coefficients", "--tables", small_table_path, "--fn", "0.15", "--heading", "90", "--drift=-10"])
+    assert np.allclose(cx[:, ccols.index("omega_e")], r_ex.omega_e[0, 0], rtol=1e-7)
+    assert main(base[:-1] + ["--drift=12"]) == 2
+    err = capsys.readouterr().err
+    assert "hydro: error: --drift: drift angle beta0 = 12 deg is outside -10 .. 10 deg" in err and "s175_small" in err
