@@ -92,9 +92,15 @@ def scattering_parts(result, omega: float) -> tuple:
 def solve_section_with_scattering(args):
     """Worker of the one-pass database: radiation (+ the O(tau) problem) and the scattering problems of the given
     waves at every grid frequency of one section. Returns the radiation part as the database's own worker does
-    and {k: (waves (n_k, 2), scattering parts)}."""
-    contour, n_panels, omegas, rho, g, roll_centre_z, drift, waves_per_k = args
+    and {k: (waves (n_k, 2), scattering parts)}. With the drift extrapolation (the database's default) the O(tau)
+    parts of both, radiation and scattering, are Richardson-extrapolated from n and n/1.5 panels, as the
+    database's own worker and the separate scattering step do (strip_theory.richardson)."""
+    from hydro.strip.strip_theory import drift_coarse_panels, richardson
+
+    contour, n_panels, omegas, rho, g, roll_centre_z, drift, extrapolate, waves_per_k = args
     s = SectionSolver(contour, n_panels=n_panels, rho=rho, g=g, roll_centre_z=roll_centre_z)
+    sc = SectionSolver(contour, n_panels=drift_coarse_panels(n_panels), rho=rho, g=g,
+                       roll_centre_z=roll_centre_z) if drift and extrapolate else None
     nw = len(omegas)
     a = np.zeros((nw, 3, 3))
     b = np.zeros((nw, 3, 3))
@@ -103,13 +109,23 @@ def solve_section_with_scattering(args):
     scat = {}
     for k, w in enumerate(omegas):
         waves = waves_per_k.get(k)
-        r = s.solve(w, waves=waves if waves is not None and len(waves) else None, drift=drift)
+        waves = waves if waves is not None and len(waves) else None
+        r = s.solve(w, waves=waves, drift=drift)
         a[k], b[k], phi[k] = r.added_mass, r.damping, r.radiation_potential
         if drift:
             dr[k, 0], dr[k, 1], dr[k, 2] = (r.drift.radiation_tau0, r.drift.radiation_potential_tau0,
                                             r.drift.radiation_tau1)
-            if waves is not None and len(waves):
-                scat[k] = (np.asarray(waves), scattering_parts(r, w))
+            parts = scattering_parts(r, w) if waves is not None else None
+            if sc is not None:
+                rc = sc.solve(w, waves=waves, drift=True)
+                coarse = np.stack([rc.drift.radiation_tau0, rc.drift.radiation_potential_tau0, rc.drift.radiation_tau1])
+                dr[k] = richardson(dr[k], coarse, s.panels.n, sc.panels.n)
+                if parts is not None:
+                    cp = scattering_parts(rc, w)
+                    parts = parts[:3] + (richardson(parts[3], cp[3], s.panels.n, sc.panels.n),
+                                         richardson(parts[4], cp[4], s.panels.n, sc.panels.n))
+            if parts is not None:
+                scat[k] = (np.asarray(waves), parts)
     a_inf = s.infinite_frequency_added_mass()
     return (a, b, phi, a_inf, s.panels, dr), scat
 

@@ -35,6 +35,7 @@ from scipy.interpolate import CubicSpline
 from threadpoolctl import threadpool_limits
 
 from hydro.constants import MODES  # noqa: F401  (re-exported)
+from hydro.drift import encounter_frequency
 from hydro.section.geometry import SectionContour
 from hydro.section.solver import SectionSolver
 
@@ -77,7 +78,7 @@ def following_sea_map(omega, chi, U, g):
     complex-conjugated; O(tau) results change sign as well (tau = V0 omega_e/g changes sign with omega_e)."""
     omega = np.asarray(omega, float)
     chi = np.asarray(chi, float)
-    omega_e = omega + omega**2 / g * U * np.cos(chi)
+    omega_e = encounter_frequency(omega, omega**2 / g, U, chi)
     neg = omega_e < 0
     return np.where(neg, -omega, omega), np.where(neg, chi + math.pi, chi), neg
 
@@ -159,9 +160,30 @@ def parallel_map(fn, jobs, workers):
         return [fn(j) for j in jobs]
 
 
+DRIFT_PANEL_RATIO = 1.5
+
+
+def drift_coarse_panels(n_panels: int) -> int:
+    """The coarser panel count of the O(tau) parts' Richardson extrapolation: n / DRIFT_PANEL_RATIO, even, >= 12."""
+    m = int(round(n_panels / DRIFT_PANEL_RATIO))
+    return max(m + (m % 2), 12)
+
+
+def richardson(fine, coarse, n_fine: int, n_coarse: int):
+    """Extrapolation to infinitely many panels of a quantity with an error ~ n^-2 (constant panels, collocation at the
+    midpoints): (r^2 fine - coarse)/(r^2 - 1), r = n_fine/n_coarse (docs/theory/drift_section.md, convergence)."""
+    r2 = (n_fine / n_coarse) ** 2
+    return (r2 * np.asarray(fine) - np.asarray(coarse)) / (r2 - 1.0)
+
+
 def _solve_section(args):
-    contour, n_panels, omegas, rho, g, roll_centre_z, drift = args
+    contour, n_panels, omegas, rho, g, roll_centre_z, drift = args[:7]
+    extrapolate = drift and (args[7] if len(args) > 7 else True)
     s = SectionSolver(contour, n_panels=n_panels, rho=rho, g=g, roll_centre_z=roll_centre_z)
+    sc = None
+    if extrapolate:
+        n_c = drift_coarse_panels(n_panels)
+        sc = SectionSolver(contour, n_panels=n_c, rho=rho, g=g, roll_centre_z=roll_centre_z)
     nw = len(omegas)
     a = np.zeros((nw, 3, 3))
     b = np.zeros((nw, 3, 3))
@@ -173,6 +195,10 @@ def _solve_section(args):
         if drift:
             dr[k, 0], dr[k, 1], dr[k, 2] = (r.drift.radiation_tau0, r.drift.radiation_potential_tau0,
                                             r.drift.radiation_tau1)
+            if sc is not None:  # the O(tau) parts converge like n^-2: Richardson from n and n/1.5 panels
+                rc = sc.solve(w, drift=True).drift
+                coarse = np.stack([rc.radiation_tau0, rc.radiation_potential_tau0, rc.radiation_tau1])
+                dr[k] = richardson(dr[k], coarse, s.panels.n, sc.panels.n)
     a_inf = s.infinite_frequency_added_mass()
     return a, b, phi, a_inf, s.panels, dr
 
@@ -195,6 +221,7 @@ class SectionDatabase:
     drift: bool = False
     panel_counts: list = field(default_factory=list)
     scattering_waves: dict | None = None  # {grid index: (n, 2) (nu, nu0)}: scattering solved in the same pass (kernels)
+    drift_extrapolation: bool = True   # O(tau) parts Richardson-extrapolated in the panel count (n and n/1.5)
 
     def __post_init__(self):
         self.omegas = np.asarray(self.omegas, float)
@@ -208,7 +235,8 @@ class SectionDatabase:
             c = self.sections.contours[k]
             n = panels_for_section(c, K_max)
             self.panel_counts.append(n)
-            jobs.append((c, n, self.omegas, self.rho, self.g, self.roll_centre_z, self.drift))
+            jobs.append((c, n, self.omegas, self.rho, self.g, self.roll_centre_z, self.drift,
+                         self.drift_extrapolation))
         workers = self.workers if self.workers is not None else (os.cpu_count() or 1)
         self.scattering_store = None
         if self.drift and self.scattering_waves:
@@ -339,7 +367,7 @@ class StripModel:
         g, rho, U = self.db.g, self.db.rho, self.U
         omega, chi, negative = following_sea_map(omega, chi, U, g)  # omega_e < 0: the conjugate problem
         nu = omega**2 / g
-        omega_e = omega + nu * U * np.cos(chi)
+        omega_e = encounter_frequency(omega, nu, U, chi)
         check_encounter_range(self.db, omega_e, U)
         nu0 = transverse_wave_number(nu, chi)
         n = omega.size

@@ -17,6 +17,8 @@ loading condition, the solver version and settings (JSON in `metadata`), and
     M, C [5, 5]; B_visc [n_fn, n_chi, n_omega, 5, 5] (viscous roll damping used)
     radiation grid for the time-domain model: omega_grid [n_grid], A_grid, B_grid [n_fn, n_grid, 5, 5],
     A_inf [n_fn, 5, 5], Z_current_grid [n_fn, n_grid, 5, 5] complex (dZ/dV0 at fixed frequency: the current part)
+    B_visc_grid [n_fn, n_grid, 5, 5] (optional; tables written before it have none): viscous damping on omega_grid,
+    for the drift's exact encounter-frequency shift (hydro.strip.response)
 
 The O(tau) motion equation is Z1 xi_tau = F_tau - (H_hyd,tau - 2 g nu0 M) xi1 (docs/theory/drift_strip.md).
 """
@@ -32,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hydro import __version__, limits
+from hydro.drift import Drift, DriftRangeError, table_drift_range_deg
 from hydro.tables.validate import TableError, check_tables, parse_table, read_table_file  # noqa: F401
 
 FORMAT = "hydro-drift-tables"
@@ -45,6 +48,11 @@ _REQUIRED = {
 }
 
 
+
+
+
+class TableDriftError(TableError, DriftRangeError):
+    """A drift angle outside the table's drift range (or not a finite number)."""
 
 
 def _progress(done, total, what, stream="stderr"):
@@ -63,6 +71,7 @@ def _progress(done, total, what, stream="stderr"):
 def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), roll_damping="ikeda",
                  workers=None, progress="stderr", omega_grid_n: int = 96):
     """Compute the tables for a ship (hydro.ship.Ship). Returns a dict of arrays (see the module docstring)."""
+    from hydro.strip.response import first_order_coefficients
     from hydro.strip.seakeeping import Seakeeping
     from hydro.strip.strip_theory import StripModel, transverse_wave_number
 
@@ -90,6 +99,7 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
     F1 = np.zeros(shape + (5,), complex); F_tau = np.zeros_like(F1); xi1 = np.zeros_like(F1); xi_tau = np.zeros_like(F1)
     A_grid = np.zeros((nf, grid.size, 5, 5)); B_grid = np.zeros_like(A_grid)
     Z_cur = np.zeros((nf, grid.size, 5, 5), complex)
+    Bv_grid = np.zeros((nf, grid.size, 5, 5))
     A_inf = np.zeros((nf, 5, 5))
     # one section database (radiation + O(tau) radiation) on the wide grid serves all speeds
     W, CH = np.meshgrid(omega, np.radians(chi_deg))
@@ -112,15 +122,13 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
         r = dm.motions(W.ravel(), CH.ravel())
         _progress(1, 1, f"Fn {fn:g}: scattering + motions", progress)
         nu0 = transverse_wave_number(r.omega**2 / g, r.chi)
-        H_hyd = r.H_tau + 2 * g * nu0[:, None, None] * dm.M[None]
-        w = r.omega_e0[:, None, None]
         omega_e0[f] = r.omega_e0.reshape(nc, no)
         A1[f] = r.A1.reshape(nc, no, 5, 5)
-        bv = sk.viscous_roll_damping(r.omega_e0)
-        B1[f] = (r.B1 - bv).reshape(nc, no, 5, 5)   # hydrodynamic damping; the viscous part separately
-        Bv[f] = bv.reshape(nc, no, 5, 5)
-        A_tau[f] = (-H_hyd.real / w**2).reshape(nc, no, 5, 5)
-        B_tau[f] = (H_hyd.imag / w).reshape(nc, no, 5, 5)
+        B1[f] = r.B1.reshape(nc, no, 5, 5)   # hydrodynamic damping; the viscous part separately
+        Bv[f] = r.B_visc.reshape(nc, no, 5, 5)
+        At, Bt = first_order_coefficients(r.H_tau, nu0, r.omega_e0, dm.M, g)
+        A_tau[f] = At.reshape(nc, no, 5, 5)
+        B_tau[f] = Bt.reshape(nc, no, 5, 5)
         F1[f] = r.F1.reshape(nc, no, 5)
         F_tau[f] = r.F_tau.reshape(nc, no, 5)
         xi1[f] = r.xi1.reshape(nc, no, 5)
@@ -129,15 +137,17 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
         A_grid[f], B_grid[f] = Ag, Bg
         A_inf[f] = _infinite_frequency_added_mass(db, sk.U)
         Z_cur[f] = _current_impedance(dm, grid)
+        Bv_grid[f] = sk.viscous_roll_damping(grid)
         M, C = dm.M, dm.C
-    tau_per_beta = (-fns[:, None, None, None] * math.sqrt(g * ship.lpp) * np.radians(beta0_deg)[None, :, None, None]
-                    * omega_e0[:, None] / g)  # (nf, nb, nc, no)
+    speeds = fns * math.sqrt(g * ship.lpp)
+    tau_per_beta = np.stack([np.stack([Drift(b).tau(omega_e0[f], speeds[f], g) for b in beta0_deg])
+                             for f in range(nf)])  # (nf, nb, nc, no)
     xi = xi1[:, None] + tau_per_beta[..., None] * xi_tau[:, None]
     meta = _metadata(ship, sk0, roll_damping, grid)
     out = dict(omega=omega, lambda_over_l=2 * math.pi * g / omega**2 / ship.lpp, chi_deg=chi_deg, fn=fns,
-               speed=fns * math.sqrt(g * ship.lpp), beta0_deg=beta0_deg, omega_e0=omega_e0, A1=A1, B1=B1,
+               speed=speeds, beta0_deg=beta0_deg, omega_e0=omega_e0, A1=A1, B1=B1,
                A_tau=A_tau, B_tau=B_tau, F1=F1, F_tau=F_tau, xi1=xi1, xi_tau=xi_tau, xi=xi, M=M, C=C, B_visc=Bv,
-               omega_grid=grid, A_grid=A_grid, B_grid=B_grid, A_inf=A_inf, Z_current_grid=Z_cur,
+               omega_grid=grid, A_grid=A_grid, B_grid=B_grid, A_inf=A_inf, Z_current_grid=Z_cur, B_visc_grid=Bv_grid,
                metadata=np.array(json.dumps(meta, sort_keys=True)))
     return out
 
@@ -157,8 +167,7 @@ def _infinite_frequency_added_mass(db, U):
 
 def _current_impedance(dm, grid):
     """dZ/dV0 at fixed frequency on the grid (the lateral-current part of the O(tau) impedance, no frequency shift)."""
-    A1, B1, H = dm.radiation(grid, np.zeros_like(grid))
-    return H * (grid / dm.db.g)[:, None, None]  # H_tau = (g/w) dZ/dV0 at nu0 = 0
+    return dm.current_impedance(grid)
 
 
 def _metadata(ship, sk, roll_damping, grid):
@@ -182,7 +191,9 @@ def _metadata(ship, sk, roll_damping, grid):
         "settings": {"roll_damping": roll_damping, "roll_amplitude_rad": sk.roll_amplitude,
                      "panels": list(map(int, sk.database.panel_counts)), "section_grid_n": int(grid.size),
                      "section_grid_range": [float(grid[0]), float(grid[-1])], "irregular_frequencies": "extended BC",
-                     "strip_theory": "STF/NSM without end terms", "drift": "first order in tau"},
+                     "strip_theory": "STF/NSM without end terms", "drift": "first order in tau",
+                     "drift_panel_extrapolation": ("Richardson from n and n/1.5 panels (O(tau) parts)"
+                                                   if sk.database.drift_extrapolation else "none")},
     }
 
 
@@ -217,17 +228,27 @@ class DriftTables:
             return arrays[name]
         raise AttributeError(name)
 
+    @property
+    def drift_range_deg(self) -> tuple[float, float]:
+        """(lo, hi) [deg]: the drift angles this table serves (hydro.drift.table_drift_range_deg: its largest |beta0|
+        mirrored, 5 .. 20 deg). One rule for every reader of a table (hydro rao/coefficients --tables, the
+        time-domain model)."""
+        return table_drift_range_deg(self.arrays["beta0_deg"])
+
+    def drift(self, beta0_deg) -> Drift:
+        """A checked Drift within drift_range_deg; TableDriftError (a TableError and a DriftRangeError) otherwise."""
+        try:
+            return Drift.checked(beta0_deg, self.drift_range_deg, source=f"the drift range of the table {self.path!r}")
+        except DriftRangeError as exc:
+            raise TableDriftError(str(exc)) from None
+
     def tau(self, beta0_deg, fn_index: int = 0):
         """tau = V0 omega_e0 / g for a drift angle (deg): (n_chi, n_omega)."""
-        U = self.arrays["speed"][fn_index]
-        return -U * math.radians(beta0_deg) * self.arrays["omega_e0"][fn_index] / self.metadata["ship"]["g"]
+        return Drift(beta0_deg).tau(self.arrays["omega_e0"][fn_index], self.arrays["speed"][fn_index],
+                                    self.metadata["ship"]["g"])
 
     def check_beta(self, beta0_deg):
-        if not math.isfinite(beta0_deg):
-            raise TableError(f"drift angle beta0 = {beta0_deg} is not a finite number")
-        if abs(beta0_deg) > 20.0:
-            raise TableError(f"drift angle beta0 = {beta0_deg:g} deg is outside the range |beta0| <= 20 deg of a "
-                             "first-order drift expansion")
+        self.drift(beta0_deg)
 
     def motions(self, beta0_deg: float, fn_index: int = 0) -> np.ndarray:
         """xi = xi1 + tau xi_tau at any drift angle, (n_chi, n_omega, 5) complex."""

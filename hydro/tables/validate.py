@@ -42,6 +42,9 @@ SHAPES = {
     "M": (5, 5), "C": (5, 5), "omega_grid": ("grid",), "A_grid": ("fn", "grid", 5, 5),
     "B_grid": ("fn", "grid", 5, 5), "A_inf": ("fn", 5, 5), "Z_current_grid": ("fn", "grid", 5, 5),
 }
+#: optional members (tables written before them have none), checked like the others when present
+OPTIONAL_SHAPES = {"B_visc_grid": ("fn", "grid", 5, 5)}
+ALL_SHAPES = {**SHAPES, **OPTIONAL_SHAPES}
 COMPLEX = {"F1", "F_tau", "xi1", "xi_tau", "xi", "Z_current_grid"}
 #: the coordinate each dimension name is read from
 COORDINATES = {"omega": "omega", "chi": "chi_deg", "fn": "fn", "beta": "beta0_deg", "grid": "omega_grid"}
@@ -129,11 +132,11 @@ def _check_dtype(path, member, dtype, shape):
             raise _err(path, f"member 'metadata' has {dtype.itemsize // 4} characters, more than {MAX_METADATA_CHARS}")
         return
     allowed = "fiuc" if member in COMPLEX else "fiu"
-    if member in SHAPES and dtype.kind not in allowed:
+    if member in ALL_SHAPES and dtype.kind not in allowed:
         want = "complex or real numbers" if member in COMPLEX else "real numbers"
         raise _err(path, f"member {member!r} has dtype {dtype} ({'bool' if dtype.kind == 'b' else dtype.kind}); "
                          f"expected {want}")
-    if member not in SHAPES and dtype.kind not in "fiucbU":
+    if member not in ALL_SHAPES and dtype.kind not in "fiucbU":
         raise _err(path, f"member {member!r} has dtype {dtype}, not a numeric array")
 
 
@@ -158,7 +161,7 @@ def _directory(blob, path):
 
 
 def _expected_shape(member, dims):
-    return tuple(d if isinstance(d, int) else dims[d] for d in SHAPES[member])
+    return tuple(d if isinstance(d, int) else dims[d] for d in ALL_SHAPES[member])
 
 
 def parse_table(blob: bytes, path: str = "<bytes>") -> tuple[dict, dict]:
@@ -184,10 +187,10 @@ def parse_table(blob: bytes, path: str = "<bytes>") -> tuple[dict, dict]:
     known_bytes = extra_bytes = 0
     for name, (shape, dtype, hb) in headers.items():
         data_bytes = math.prod(shape) * dtype.itemsize
-        if name in SHAPES:
+        if name in ALL_SHAPES:
             want = _expected_shape(name, dims)
             if shape != want:
-                sizes = ", ".join(f"{d} = {dims[d]}" for d in SHAPES[name] if isinstance(d, str))
+                sizes = ", ".join(f"{d} = {dims[d]}" for d in ALL_SHAPES[name] if isinstance(d, str))
                 raise _err(path, f"member {name!r} has shape {shape}; expected {want} ({sizes})")
             known_bytes += data_bytes
         elif name != "metadata":
@@ -201,7 +204,7 @@ def parse_table(blob: bytes, path: str = "<bytes>") -> tuple[dict, dict]:
         raise _err(path, f"its arrays take {known_bytes / 1024**3:.1f} GiB, more than the limit of "
                          f"{limits.MAX_TABLE_BYTES / 1024**3:.0f} GiB (hydro.limits.MAX_TABLE_BYTES)")
     if extra_bytes > max(16 * 1024**2, known_bytes):
-        extra = sorted(n for n in headers if n not in SHAPES and n != "metadata")
+        extra = sorted(n for n in headers if n not in ALL_SHAPES and n != "metadata")
         raise _err(path, f"members {extra} that are not part of the format take {extra_bytes / 1024**2:.1f} MiB, "
                          "more than the table itself")
     arrays = {}
@@ -212,8 +215,9 @@ def parse_table(blob: bytes, path: str = "<bytes>") -> tuple[dict, dict]:
                                                         max_header_size=_NPY_HEADER_MAX)
         except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
             raise _err(path, f"member {name!r} cannot be read ({exc})") from None
-    for name in SHAPES:
-        arrays[name] = arrays[name].astype(complex if name in COMPLEX else float)
+    for name in ALL_SHAPES:
+        if name in arrays:
+            arrays[name] = arrays[name].astype(complex if name in COMPLEX else float)
     meta = check_tables(arrays, path)
     return arrays, meta
 
@@ -275,7 +279,9 @@ def check_tables(d: dict, path: str = "<tables>") -> dict:
         if a.ndim != 1 or a.size < least:
             raise _err(path, f"member {coord!r} must be a list of {least} to ... values, got shape {a.shape}")
         dims[dim] = a.size
-    for name in SHAPES:
+    for name in ALL_SHAPES:
+        if name not in d:  # an optional member (the required ones were checked above)
+            continue
         a = np.asarray(d[name])
         if a.dtype.kind not in ("fiuc" if name in COMPLEX else "fiu"):
             raise _err(path, f"member {name!r} has dtype {a.dtype}; expected "
@@ -335,7 +341,9 @@ def check_tables(d: dict, path: str = "<tables>") -> dict:
         if C[i, i] <= 0:
             raise _err(path, f"member 'C': the {mode} stiffness C[{i}, {i}] = {C[i, i]:g} must be positive (a "
                              "floating, stable ship)")
-    for name in ("B1", "B_grid", "B_visc", "A_inf"):
+    for name in ("B1", "B_grid", "B_visc", "A_inf", "B_visc_grid"):
+        if name not in arrs:
+            continue
         diag = np.diagonal(arrs[name], axis1=-2, axis2=-1)
         dscale = np.abs(diag).max(axis=tuple(range(diag.ndim - 1)))
         bad = diag < -1e-9 * dscale

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hydro.drift import Drift, DriftRangeError, encounter_frequency
 from hydro.timedomain.memory import build_memory, hold_discretisation
 
 __all__ = ["ShipMotionModel", "ModelOutputs", "InputError", "check_finite", "foh_discretisation"]
@@ -209,7 +210,7 @@ class ShipMotionModel:
         init = self._initial
         self.t = 0.0
         self.heading = math.radians(self._check_heading(init["heading_deg"]))
-        self.beta0 = math.radians(self._check_beta(init["beta0_deg"]))
+        self._set_drift_value(self._check_beta(init["beta0_deg"]))
         self.north, self.east = float(init["north"]), float(init["east"])
         self.course_speed = self.U
         nm = self.memory.n_states
@@ -221,17 +222,25 @@ class ShipMotionModel:
 
     @property
     def max_drift_deg(self) -> float:
-        """The largest |beta0| accepted: the table's largest drift angle (its beta0_deg, mirrored: the tau-linear
-        terms serve both sides), at most 20 deg (first-order drift theory), at least 5 deg."""
-        b = np.abs(np.asarray(self.tables.beta0_deg, float))
-        return float(min(20.0, max(5.0, b.max() if b.size else 0.0)))
+        """The largest |beta0| accepted: the table's drift range (DriftTables.drift_range_deg)."""
+        return float(self.tables.drift_range_deg[1])
 
     def _check_beta(self, b):
+        """beta0_deg if it is a finite number within the table's drift range, else InputError naming both."""
         b = check_finite("drift angle beta0", b)
-        lim = self.max_drift_deg
-        if abs(b) > lim:
-            raise InputError(f"drift angle beta0 = {b} deg must be within +-{lim:g} deg (the table's drift range)")
-        return b
+        try:
+            return self.tables.drift(b).beta0_deg
+        except DriftRangeError as exc:
+            raise InputError(str(exc)) from None
+
+    def _set_drift_value(self, beta0_deg: float):
+        self.drift = Drift(beta0_deg)
+        self.beta0 = self.drift.beta0        # [rad]
+
+    @property
+    def V0(self) -> float:
+        """Lateral velocity V0 = -U beta0 [m/s] (eq. 3) of the mean course (U: the course speed)."""
+        return self.drift.lateral_velocity(self.course_speed)
 
     def _check_heading(self, h):
         return check_finite("heading", h)
@@ -257,7 +266,7 @@ class ShipMotionModel:
         mem = self.memory
         Minf = self.M + mem.A_inf
         Bd = mem.B_inf + self.B_visc
-        V0 = self.lateral_velocity
+        V0 = self.V0
         self._v0_discretised = V0
         if self.current_correction and V0 != 0.0:
             dA, dB = self._current_matrices()
@@ -281,7 +290,9 @@ class ShipMotionModel:
 
     def _current_matrices(self):
         """The lateral-current change of the radiation impedance per unit V0, -w^2 dA + i w dB = Z_current(w), taken
-        at the reference frequency (the mean encounter frequency of the sea state, weighted by energy)."""
+        at the reference frequency: the mean true encounter frequency |omega_e0 + nu0 V0| of the sea state, weighted
+        by energy (for a regular wave its encounter frequency, where the frequency domain evaluates it as well:
+        hydro.strip.response, encounter="exact")."""
         t = self.tables
         grid = t.omega_grid
         Z = t.Z_current_grid[self.fn_index]
@@ -296,7 +307,7 @@ class ShipMotionModel:
             return float(self.tables.omega_grid[self.tables.omega_grid.size // 2])
         c = self._components
         chi = self.heading - c.direction
-        we = c.omega + c.wavenumber * self.course_speed * np.cos(chi)
+        we = self.drift.encounter_frequency(c.omega, c.wavenumber, self.course_speed, chi)  # the true omega_e0 + nu0 V0
         p = c.amplitude**2
         return float(max(np.sum(p * np.abs(we)) / np.sum(p), self.tables.omega_grid[0]))
 
@@ -345,37 +356,33 @@ class ShipMotionModel:
         self.set_sea_state(None if sea is None else sea.components)
 
     def set_drift(self, beta0_deg: float):
-        b = math.radians(self._check_beta(beta0_deg))
-        if b != self.beta0:
-            self.beta0 = b
+        b = self._check_beta(beta0_deg)
+        if b != self.drift.beta0_deg:
+            self._set_drift_value(b)
             if self.current_correction:
                 self._discretise()
 
     def set_heading(self, heading_deg: float):
         self.heading = math.radians(self._check_heading(heading_deg))
 
-    @property
-    def lateral_velocity(self) -> float:
-        """V0 = -U beta0 of the mean course [m/s] (eq. 3, U the course speed)."""
-        return -self.course_speed * self.beta0
-
     def set_course(self, heading_deg: float, beta0_deg: float, speed: float, v0_tolerance: float = 0.0):
         """The mean course of a manoeuvring ship: heading [deg], drift angle beta0 [deg] and speed U [m/s] (> 0).
         The lateral-current correction of the radiation impedance (V0 dA, V0 dB) is re-discretised when V0 has
         moved by more than v0_tolerance [m/s] since the last discretisation (0: at every change); the excitation
         (tau, encounter frequencies) and the kinematics follow every call exactly."""
-        b = math.radians(self._check_beta(beta0_deg))
+        b = self._check_beta(beta0_deg)
         U = check_finite("course speed", speed)
         if U <= 0:
             raise InputError(f"course speed {U} m/s must be > 0")
         self.heading = math.radians(self._check_heading(heading_deg))
-        self.beta0, self.course_speed = b, U
-        if self.current_correction and abs(self.lateral_velocity - self._v0_discretised) > v0_tolerance:
+        self._set_drift_value(b)
+        self.course_speed = U
+        if self.current_correction and abs(self.V0 - self._v0_discretised) > v0_tolerance:
             self._discretise()
 
     # ------------------------------------------------------------------ stepping
     def _course_velocity(self):
-        U, V0 = self.course_speed, self.lateral_velocity
+        U, V0 = self.course_speed, self.V0
         ps = self.heading
         return U * math.cos(ps) - V0 * math.sin(ps), U * math.sin(ps) + V0 * math.cos(ps)
 
@@ -396,8 +403,8 @@ class ShipMotionModel:
         c = self._components
         chi = self.heading - c.direction
         F1, Ft = self._exc.at(chi)
-        we0 = c.omega + c.wavenumber * self.course_speed * np.cos(chi)
-        tau = self.lateral_velocity * we0 / self.g
+        we0 = encounter_frequency(c.omega, c.wavenumber, self.course_speed, chi)
+        tau = self.drift.tau(we0, self.course_speed, self.g)
         return F1 + tau[:, None] * Ft
 
     def _amplitudes(self, t):
@@ -607,7 +614,7 @@ class ShipMotionModel:
         # wave-induced sway adds to the position along the ship's y axis (starboard)
         north = self.north - q[0] * math.sin(ps)
         east = self.east + q[0] * math.cos(ps)
-        V0 = self.lateral_velocity
+        V0 = self.V0
         return ModelOutputs(t=self.t, north=north, east=east, down=float(q[1]), roll=float(q[2]),
                             pitch=float(q[3]), yaw=float(ps + q[4]), u=self.course_speed, v=float(V0 + qd[0]),
                             w=float(qd[1]), p=float(qd[2]), q=float(qd[3]), r=float(qd[4]),
