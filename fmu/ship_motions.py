@@ -549,11 +549,10 @@ class ShipMotions(Fmi2Slave):
         heading = self.heading if self._heading_set else self.heading0
         drift_deg = math.degrees(_finite("drift_angle", self.drift_angle))
         heading_deg = math.degrees(_finite("heading", heading))
-        lim = sim.max_drift_deg
-        if abs(drift_deg) > lim * (1 + 1e-12):
-            raise _Refused(f"drift_angle = {self.drift_angle:g} rad ({drift_deg:g} deg) is outside the table's "
-                           f"range of +-{lim:g} deg ({math.radians(lim):.6g} rad)")
-        drift_deg = max(-lim, min(lim, drift_deg))
+        try:  # the table's one drift-range rule (hydro.drift, DriftTables.drift_range_deg)
+            drift_deg = sim.check_drift(drift_deg)
+        except ValueError as exc:
+            raise _Refused(f"drift_angle = {self.drift_angle:g} rad: {exc}") from None
         commands = self._steering_commands()
         for name in WAVE_INPUTS:
             _finite(name, getattr(self, name))

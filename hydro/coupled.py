@@ -174,6 +174,10 @@ class SteeredShipSimulation:
     def max_drift_deg(self) -> float:
         return self.wave_models[0].max_drift_deg
 
+    def check_drift(self, beta0_deg: float) -> float:
+        """The table's drift-range rule (ShipSimulation.check_drift): InputError beyond it; no change."""
+        return self.wave_models[0].check_drift(beta0_deg)
+
     # ------------------------------------------------------------------ inputs
     def set_rudder(self, rudder_command_rad: float):
         """Rudder command [rad] (+ to starboard); saturated at the rudder limit by the steering gear model."""

@@ -55,3 +55,11 @@ def s175_database():
     from hydro.strip.seakeeping import Seakeeping
 
     return Seakeeping(load_ship("s175"), 0.0, roll_damping="none", drift=True).database
+
+
+@pytest.fixture(scope="session")
+def fmu_path(small_table_path, tmp_path_factory):
+    """The ShipMotions FMU built from the small table, once per session (FMU and drift-range tests)."""
+    from fmu.build import build_fmu
+
+    return build_fmu(small_table_path, str(tmp_path_factory.mktemp("fmu") / "ShipMotions.fmu"))

@@ -44,13 +44,6 @@ def table_path(small_table_path):
 
 
 @pytest.fixture(scope="session")
-def fmu_path(table_path, tmp_path_factory):
-    from fmu.build import build_fmu
-
-    return build_fmu(table_path, str(tmp_path_factory.mktemp("fmu") / "ShipMotions.fmu"))
-
-
-@pytest.fixture(scope="session")
 def fmu_dir(fmu_path, tmp_path_factory):
     return extract(fmu_path, unzipdir=str(tmp_path_factory.mktemp("fmu_x")))
 
@@ -328,7 +321,7 @@ def test_two_instances_are_independent_and_reset_restores_the_initial_state(tabl
 
 @pytest.mark.parametrize("bad,words", [
     (dict(drift_angle=float("nan")), ["drift_angle", "finite"]),
-    (dict(drift_angle=D(25)), ["drift_angle", "outside the table's range"]),
+    (dict(drift_angle=D(25)), ["drift_angle", "outside -10 .. 10 deg"]),
     (dict(heading=float("inf")), ["heading", "finite"]),
     (dict(wave_mode=1, wave_period=30.0), ["wave_period", "outside the table's range"]),
     (dict(wave_tp=2.0), ["wave_tp", "outside the table's range"]),
