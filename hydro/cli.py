@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import sys
 
 import numpy as np
@@ -566,7 +567,13 @@ def cmd_simulate(args, out=None):
     limits.check_run_length(args.duration, args.dt)
     drift = float(args.drift_angle)
     spec, ramp = _parse_waves(args.waves, args.heading_deg, args.seed)
+    from hydro.tables import load_tables
+    from hydro.timedomain.simulation import check_wave_spec
+
     try:
+        table = load_tables(args.tables)  # the inputs against the table first: the memory fit takes seconds
+        table.drift(drift)
+        check_wave_spec(table, spec)
         sim = ShipSimulation.from_file(args.tables, dt=args.dt, heading_deg=args.heading_deg, beta0_deg=drift)
         sim.set_waves(spec, ramp_s=ramp)
     except InputError as exc:
@@ -607,7 +614,7 @@ def cmd_simulate(args, out=None):
     return 0
 
 
-def _add_ship_options(p):
+def _add_ship_options(p, tables_command: bool = False):
     p.add_argument("--ship", default="s175", help="built-in ship name (s175) or a ship file (TOML; docs/theory/hull.md)")
     p.add_argument("--fn", default="0.15", help="Froude number U/sqrt(g Lpp) (default 0.15; hydro tables: a list)")
     p.add_argument("--heading", default="0,90", help="wave directions chi [deg]: 0 head, 90 beam, 180 following")
@@ -623,12 +630,14 @@ def _add_ship_options(p):
     p.add_argument("--roll-damping-fraction", type=_number("--roll-damping-fraction", lo=0, hi=1), default=0.05,
                    help="fraction of critical (default 0.05)")
     p.add_argument("--workers", type=_number("--workers", lo=1, hi=256, integer=True), default=None, help="worker processes for the 2D solves (default: all cores)")
-    p.add_argument("--csv", action="store_true", help="print CSV (the default output)")
-    p.add_argument("--drift", default=None, help="drift angles beta0 [deg], the paper's sign (V0 = -U beta0, "
-                                                 "beta0 < 0 drifts to starboard): e.g. 5,0,-5,-10; within +-20 deg, "
-                                                 "with --tables within the table's drift range; adds a drift_deg "
-                                                 "column")
-    p.add_argument("--tables", default=None, help="read a table file (hydro tables) instead of solving")
+    p.add_argument("--drift", default=None, help=(
+        "drift angles beta0 [deg], the paper's sign (V0 = -U beta0, beta0 < 0 drifts to starboard): e.g. 5,0,-5,-10, "
+        "within +-20 deg; the largest |beta0| sets the table's drift range" if tables_command else
+        "drift angles beta0 [deg], the paper's sign (V0 = -U beta0, beta0 < 0 drifts to starboard): e.g. 5,0,-5,-10; "
+        "within +-20 deg, with --tables within the table's drift range; adds a drift_deg column"))
+    if not tables_command:  # hydro rao, hydro coefficients: printed results, optionally read from a table
+        p.add_argument("--csv", action="store_true", help="print CSV (the default output)")
+        p.add_argument("--tables", default=None, help="read a table file (hydro tables) instead of solving")
 
 
 def _add_encounter_option(p):
@@ -696,7 +705,8 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--dt", type=float, default=0.05, help="time step [s] (default 0.05)")
     sm.add_argument("--waves", default="jonswap:hs=3,tp=10,dir=90",
                     help="none | regular:amp=,period=,dir= | jonswap:hs=,tp=,dir=[,gamma=,s=,n=] | pm:hs=,tp=,dir= "
-                         "(dir relative to the ship: 0 head, 90 from port)")
+                         "(dir relative to the ship: 0 head, 90 from port), each with [,ramp=SECONDS] (switch-on, "
+                         "default 30)")
     sm.add_argument("--drift", dest="drift_angle", type=float, default=0.0, help="drift angle beta0 [deg]")
     sm.add_argument("--heading", dest="heading_deg", type=float, default=0.0, help="heading [deg from north]")
     sm.add_argument("--seed", type=int, default=1, help="random seed of the irregular sea (default 1)")
@@ -723,7 +733,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("tables", help="precompute A, B, C, F, RAOs over (Fn, chi, omega) with drift",
                        description=cmd_tables.__doc__)
-    _add_ship_options(t)
+    _add_ship_options(t, tables_command=True)
     t.set_defaults(drift="5,0,-5,-10", heading="0:180:15")
     t.add_argument("--wavelength-ratio", default="0.3:3.0:0.0692307692", help="lambda/L values (default 40 in 0.3-3.0)")
     t.add_argument("--out", required=True, help="output .npz file")
@@ -818,10 +828,30 @@ def cmd_batch(args, out=None):
     return 0
 
 
+#: options whose value is a list that may start with a negative number ("--drift -10,0")
+_LIST_OPTIONS = ("--drift", "--heading", "--kr", "--wavelength-ratio", "--nu-l", "--fn", "--direction", "--seeds",
+                 "--only")
+
+
+def _join_negative_lists(argv):
+    """'--drift -10,0' -> '--drift=-10,0': argparse takes a value starting with '-' for an option unless it is a
+    plain negative number."""
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _LIST_OPTIONS and i + 1 < len(argv) and re.fullmatch(r"-[0-9.][0-9.,:eE+-]*", argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(_join_negative_lists(list(sys.argv[1:] if argv is None else argv)))
     except SystemExit as exc:  # argparse already printed its message (usage errors exit with 2, --help with 0)
         return int(exc.code or 0)
     if not getattr(args, "command", None):

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from hydro.cli import SECTION_COLUMNS, main, parse_float_list
+from hydro.cli import SECTION_COLUMNS, build_parser, main, parse_float_list
 
 
 def run(argv, capsys):
@@ -274,3 +274,30 @@ def test_memory_command_reports_every_coupling(small_table_path, capsys):
     assert code == 2 and "--r2" in err
     code, _, err = run(["memory", "--tables", small_table_path + ".missing"], capsys)
     assert code == 2 and "missing" in err
+
+
+def test_simulate_checks_drift_and_sea_against_the_table_before_the_memory_fit(small_table_path, monkeypatch, capsys):
+    import hydro.timedomain.simulation as simulation
+
+    def no_fit(*a, **k):
+        raise AssertionError("the memory was fitted before the inputs were checked")
+
+    monkeypatch.setattr(simulation, "load_model_data", no_fit)
+    for argv, needle in ((["--drift=-12"], "is outside -10 .. 10 deg"),
+                         (["--waves", "jonswap:hs=3,tp=40,dir=90"], "peak period 40 s outside"),
+                         (["--waves", "regular:amp=30,period=10,dir=90"], "steeper than")):
+        code, _, err = run(["simulate", "--tables", small_table_path, "--out", "/dev/null"] + argv, capsys)
+        assert code == 2 and needle in err, (argv, err)
+
+
+def test_negative_lists_need_no_equals_sign(small_table_path, capsys):
+    a = run(["rao", "--tables", small_table_path, "--heading", "90", "--drift", "-10,0"], capsys)
+    b = run(["rao", "--tables", small_table_path, "--heading", "90", "--drift=-10,0"], capsys)
+    assert a[0] == 0 and a == b
+
+
+def test_tables_help_lists_only_what_tables_uses(capsys):
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["tables", "--help"])
+    out = capsys.readouterr().out
+    assert "--csv" not in out and "--tables " not in out and "--wavelength-ratio" in out

@@ -31,7 +31,7 @@ from hydro.timedomain.model import InputError, MemoryModel, ModelOutputs, ShipMo
 from hydro.timedomain.model import check_finite as _finite
 
 __all__ = ["ShipSimulation", "RegularWaveSpec", "IrregularSeaSpec", "InputError", "relative_wave_direction",
-           "load_model_data", "ImuOutputs", "RUN_COLUMNS", "output_row", "iter_run", "run", "plot_run"]
+           "load_model_data", "check_wave_spec", "ImuOutputs", "RUN_COLUMNS", "output_row", "iter_run", "run", "plot_run"]
 
 # the steepest regular wave the linear model accepts (H/lambda; Stokes' limit is 1/7)
 MAX_STEEPNESS = 1.0 / 7.0
@@ -109,6 +109,72 @@ def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) ->
     return data
 
 
+def check_wave_spec(tables, spec, t_ramp: float = 0.0, t_start: float = 0.0):
+    """Raise InputError if a wave spec cannot be represented with this table (its frequency range, steepness,
+    spectrum parameters); returns the sea state it describes (switched on over t_ramp seconds from t_start). Needs
+    the table only: callers check a sea state before the memory fit."""
+    if spec is None:
+        return None
+    lo, hi = float(tables.omega[0]), float(tables.omega[-1])
+    g = float(tables.metadata["ship"]["g"])
+    if isinstance(spec, RegularWaveSpec):
+        a = _finite("wave amplitude", spec.amplitude)
+        T = _finite("wave period", spec.period)
+        mu = _finite("wave direction", spec.direction_deg)
+        ph = _finite("wave phase", spec.phase)
+        if a < 0:
+            raise InputError(f"wave amplitude {a} m must be >= 0")
+        if T <= 0:
+            raise InputError(f"wave period {T} s must be > 0")
+        w = 2 * math.pi / T
+        Tlo, Thi = 2 * math.pi / hi, 2 * math.pi / lo
+        if not lo * (1 - 1e-9) <= w <= hi * (1 + 1e-9):
+            raise InputError(f"wave period {T:g} s outside the table's range {Tlo:.2f}-{Thi:.2f} s")
+        lam = 2 * math.pi * g / w**2
+        if 2 * a / lam > MAX_STEEPNESS:
+            raise InputError(f"wave amplitude {a:g} m at period {T:g} s is steeper than H/lambda = 1/7 "
+                             f"(breaking): at most {MAX_STEEPNESS * lam / 2:.2f} m")
+        return W.RegularWave(a, T, direction_deg=mu, phase=ph, g=g, t_ramp=t_ramp, t_start=t_start)
+    if isinstance(spec, IrregularSeaSpec):
+        hs = _finite("significant wave height hs", spec.hs)
+        tp = _finite("peak period tp", spec.tp)
+        mu = _finite("wave direction", spec.direction_deg)
+        s = _finite("spreading exponent s", spec.spreading_s)
+        if spec.spectrum not in ("jonswap", "pm"):
+            raise InputError(f"spectrum must be 'jonswap' or 'pm', got {spec.spectrum!r}")
+        gamma = _finite("JONSWAP gamma", spec.gamma)
+        if hs <= 0 or tp <= 0:
+            raise InputError(f"hs = {hs} m and tp = {tp} s must be > 0")
+        if spec.spectrum == "jonswap" and not 1.0 <= gamma <= 10.0:
+            raise InputError(f"JONSWAP gamma = {gamma} must lie in [1, 10]")
+        if s < 0:
+            raise InputError(f"spreading exponent s = {s} must be >= 0 (0: long-crested)")
+        wp = 2 * math.pi / tp
+        Tlo, Thi = 2 * math.pi / hi, 2 * math.pi / lo
+        if not lo <= wp <= hi:
+            raise InputError(f"peak period {tp:g} s outside the table's range {Tlo:.2f}-{Thi:.2f} s")
+        for name, v, vmin, vmax in (("n_frequencies", spec.n_frequencies, 1, 5000),
+                                    ("n_directions", spec.n_directions, 1, 101)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not vmin <= v <= vmax:
+                raise InputError(f"{name} = {v!r} must be an integer in [{vmin}, {vmax}]")
+        if isinstance(spec.seed, bool) or not isinstance(spec.seed, (int, np.integer)) or spec.seed < 0:
+            raise InputError(f"seed = {spec.seed!r} must be a non-negative integer")
+        w_range = (max(0.5 * wp, lo * 1.0001), min(5.0 * wp, hi * 0.9999))
+        if 4 * hs / (2 * math.pi * g / wp**2) > MAX_STEEPNESS:  # Hmax ~ 2 Hs against the peak wavelength
+            raise InputError(f"hs = {hs:g} m at tp = {tp:g} s is steeper than breaking waves allow")
+        kw = dict(hs=hs, tp=tp, direction_deg=mu, n_frequencies=int(spec.n_frequencies), seed=int(spec.seed),
+                  omega_range=w_range, g=g, t_ramp=t_ramp, t_start=t_start)
+        if spec.spectrum == "jonswap":
+            kw["gamma"] = gamma
+        if s > 0:
+            kw.update(spreading_s=s, n_directions=max(2, int(spec.n_directions)))
+        try:
+            return W.IrregularSea(spec.spectrum, **kw)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"sea state: {exc}") from None
+    raise InputError(f"waves must be a RegularWaveSpec, an IrregularSeaSpec or None, got {type(spec).__name__}")
+
+
 @dataclass
 class ShipSimulation:
     """A time-domain simulation with checked inputs (see the module docstring)."""
@@ -175,67 +241,8 @@ class ShipSimulation:
 
     def check_waves(self, spec, t_ramp: float = 0.0, t_start: float = 0.0):
         """Raise InputError if a wave spec cannot be represented with this table; returns the sea state it
-        describes (switched on over t_ramp seconds from t_start)."""
-        if spec is None:
-            return None
-        lo, hi = self.omega_range
-        g = float(self.tables.metadata["ship"]["g"])
-        if isinstance(spec, RegularWaveSpec):
-            a = _finite("wave amplitude", spec.amplitude)
-            T = _finite("wave period", spec.period)
-            mu = _finite("wave direction", spec.direction_deg)
-            ph = _finite("wave phase", spec.phase)
-            if a < 0:
-                raise InputError(f"wave amplitude {a} m must be >= 0")
-            if T <= 0:
-                raise InputError(f"wave period {T} s must be > 0")
-            w = 2 * math.pi / T
-            Tlo, Thi = self.period_range
-            if not lo * (1 - 1e-9) <= w <= hi * (1 + 1e-9):
-                raise InputError(f"wave period {T:g} s outside the table's range {Tlo:.2f}-{Thi:.2f} s")
-            lam = 2 * math.pi * g / w**2
-            if 2 * a / lam > MAX_STEEPNESS:
-                raise InputError(f"wave amplitude {a:g} m at period {T:g} s is steeper than H/lambda = 1/7 "
-                                 f"(breaking): at most {MAX_STEEPNESS * lam / 2:.2f} m")
-            return W.RegularWave(a, T, direction_deg=mu, phase=ph, g=g, t_ramp=t_ramp, t_start=t_start)
-        if isinstance(spec, IrregularSeaSpec):
-            hs = _finite("significant wave height hs", spec.hs)
-            tp = _finite("peak period tp", spec.tp)
-            mu = _finite("wave direction", spec.direction_deg)
-            s = _finite("spreading exponent s", spec.spreading_s)
-            if spec.spectrum not in ("jonswap", "pm"):
-                raise InputError(f"spectrum must be 'jonswap' or 'pm', got {spec.spectrum!r}")
-            gamma = _finite("JONSWAP gamma", spec.gamma)
-            if hs <= 0 or tp <= 0:
-                raise InputError(f"hs = {hs} m and tp = {tp} s must be > 0")
-            if spec.spectrum == "jonswap" and not 1.0 <= gamma <= 10.0:
-                raise InputError(f"JONSWAP gamma = {gamma} must lie in [1, 10]")
-            if s < 0:
-                raise InputError(f"spreading exponent s = {s} must be >= 0 (0: long-crested)")
-            wp = 2 * math.pi / tp
-            Tlo, Thi = self.period_range
-            if not lo <= wp <= hi:
-                raise InputError(f"peak period {tp:g} s outside the table's range {Tlo:.2f}-{Thi:.2f} s")
-            for name, v, vmin, vmax in (("n_frequencies", spec.n_frequencies, 1, 5000),
-                                        ("n_directions", spec.n_directions, 1, 101)):
-                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not vmin <= v <= vmax:
-                    raise InputError(f"{name} = {v!r} must be an integer in [{vmin}, {vmax}]")
-            if isinstance(spec.seed, bool) or not isinstance(spec.seed, (int, np.integer)) or spec.seed < 0:
-                raise InputError(f"seed = {spec.seed!r} must be a non-negative integer")
-            w_range = (max(0.5 * wp, lo * 1.0001), min(5.0 * wp, hi * 0.9999))
-            if 4 * hs / (2 * math.pi * g / wp**2) > MAX_STEEPNESS:  # Hmax ~ 2 Hs against the peak wavelength
-                raise InputError(f"hs = {hs:g} m at tp = {tp:g} s is steeper than breaking waves allow")
-            kw = dict(hs=hs, tp=tp, direction_deg=mu, n_frequencies=int(spec.n_frequencies), seed=int(spec.seed),
-                      omega_range=w_range, g=g, t_ramp=t_ramp, t_start=t_start)
-            if spec.spectrum == "jonswap":
-                kw["gamma"] = gamma
-            if s > 0:
-                kw.update(spreading_s=s, n_directions=max(2, int(spec.n_directions)))
-            try:
-                return W.IrregularSea(spec.spectrum, **kw)
-            except (TypeError, ValueError) as exc:
-                raise InputError(f"sea state: {exc}") from None
-        raise InputError(f"waves must be a RegularWaveSpec, an IrregularSeaSpec or None, got {type(spec).__name__}")
+        describes (switched on over t_ramp seconds from t_start): check_wave_spec."""
+        return check_wave_spec(self.tables, spec, t_ramp, t_start)
 
     def set_waves(self, spec, ramp_s: float = 30.0):
         """Change the sea state now: ramp up from calm (first sea) or cross-fade from the present one over ramp_s
