@@ -436,7 +436,7 @@ def test_cli_exports_each_format(small_table_path, tmp_path, capsys):
 @pytest.mark.parametrize("extra, message", [
     (["--format", "xls", "--out", "{d}/x"], "--format 'xls' is not one of"),
     (["--format", "netcdf", "--out", "{d}/x.nc", "--drift", "25"], "is outside -10 .. 10 deg"),
-    (["--format", "netcdf", "--out", "{d}/x.nc", "--drift", "nan"], "not a finite number"),
+    (["--format", "netcdf", "--out", "{d}/x.nc", "--drift", "nan"], "drift angle beta0 must be finite"),
     (["--format", "netcdf", "--out", "{d}/x.nc", "--fn-index", "2"], "fn_index 2 is outside"),
     (["--format", "bemio", "--out", "{d}/x.h5", "--drift", "-5"], "--format netcdf"),
     (["--format", "netcdf", "--out", "{d}/missing/x.nc"], "does not exist"),
