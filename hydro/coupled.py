@@ -302,13 +302,17 @@ class SteeredShipSimulation:
     def wave_frequency(self):
         """Speed-interpolated wave-frequency (sway, heave, roll, pitch, yaw) and their rates, and the wave
         elevation at the origin."""
-        q = np.zeros(5)
-        qd = np.zeros(5)
+        q = self._blend(lambda m: m.state[0:5])
+        qd = self._blend(lambda m: m.state[5:10])
+        return q, qd, self.wave_models[0].model.wave_elevation()
+
+    def _blend(self, part) -> np.ndarray:
+        """The speed interpolation of a seakeeping model's quantity: sum over the table speeds of w_k part(model_k)."""
+        out = np.zeros(5)
         for wk, s in zip(self.weights, self.wave_models):
             if wk:
-                q += wk * s.model.state[0:5]
-                qd += wk * s.model.state[5:10]
-        return q, qd, self.wave_models[0].model.wave_elevation()
+                out += wk * part(s.model)
+        return out
 
     def outputs(self) -> SteeredOutputs:
         x = self.state
@@ -338,14 +342,8 @@ class SteeredShipSimulation:
         c, s_ = math.cos(psi), math.sin(psi)
         a_n = d[0] * c - d[1] * s_ - psi_dot * (u * s_ + v * c)
         a_e = d[0] * s_ + d[1] * c + psi_dot * (u * c - v * s_)
-        q = np.zeros(5)
-        qd = np.zeros(5)
-        qdd = np.zeros(5)
-        for wk, sk in zip(self.weights, self.wave_models):
-            if wk:
-                q += wk * sk.model.state[0:5]
-                qd += wk * sk.model.state[5:10]
-                qdd += wk * sk.model.accelerations()
+        q, qd, _ = self.wave_frequency()
+        qdd = self._blend(lambda m: m.accelerations())
         ax, ay = -2.0 * psi_dot * qd[0], qdd[0] - psi_dot**2 * q[0]
         a_ned = (a_n + c * ax - s_ * ay, a_e + s_ * ax + c * ay, qdd[1])
         f = specific_force_flu(o.roll, o.pitch, o.yaw, a_ned, self.wave_models[0].model.g)

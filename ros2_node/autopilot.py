@@ -320,27 +320,16 @@ def run_autopilot_demo(tables_path: str, mcap_path: str, duration_s: float = 900
     the rudder angle, sign changes per minute beyond a 0.1 deg deadband), the real-time factor and the MCAP path.
     Heading = the published compass heading (manoeuvring + wave-frequency yaw), rudder = the actual rudder angle."""
     import rclpy
-    import rclpy.signals
-    from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from .node import ShipMotionNode
+    from .node import ShipMotionNode, init_context
 
     if not (0.0 < change_at_s < duration_s) or settle_s <= 0 or change_at_s - settle_s <= 0 \
             or duration_s - change_at_s - settle_s <= 0:
         raise ValueError(f"need 0 < settle_s < change_at_s and change_at_s + settle_s < duration_s, got settle_s "
                          f"{settle_s}, change_at_s {change_at_s}, duration_s {duration_s}")
-    ctx = Context()
-    key = "ROS_AUTOMATIC_DISCOVERY_RANGE"
-    saved = os.environ.get(key)
-    if localhost_only and saved is None:
-        os.environ[key] = "LOCALHOST"
-    try:
-        rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    finally:
-        if saved is None:
-            os.environ.pop(key, None)
+    ctx = init_context(domain_id, localhost_only)
     ship = pilot = executor = None
     try:
         ship_params = [Parameter("tables", value=str(tables_path)), Parameter("mcap_path", value=str(mcap_path)),

@@ -774,6 +774,24 @@ def main(argv=None) -> int:
             rclpy.shutdown()
 
 
+def init_context(domain_id: int | None = None, localhost_only: bool = True):
+    """A fresh rclpy context for an in-process run (its own domain_id, default ROS_DOMAIN_ID; localhost_only:
+    discovery on this machine unless ROS_AUTOMATIC_DISCOVERY_RANGE is set, which the middleware reads at init)."""
+    from rclpy.context import Context
+
+    ctx = Context()
+    key = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+    saved = os.environ.get(key)
+    if localhost_only and saved is None:
+        os.environ[key] = "LOCALHOST"
+    try:
+        rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    finally:
+        if saved is None:
+            os.environ.pop(key, None)
+    return ctx
+
+
 def run_demo(tables_path: str, mcap_path: str, duration_s: float = 600.0, hs: float = 3.0, tp: float = 10.0,
              wave_from_deg: float = 270.0, drift_deg: float = -5.0, heading_deg: float = 0.0,
              spectrum: str = "jonswap", rate_hz: float = 20.0, seed: int = 1, domain_id: int | None = None,
@@ -783,19 +801,9 @@ def run_demo(tables_path: str, mcap_path: str, duration_s: float = 600.0, hs: fl
     log to mcap_path. Uses its own rclpy context (domain_id: default ROS_DOMAIN_ID; localhost_only: discovery on
     this machine only unless ROS_AUTOMATIC_DISCOVERY_RANGE is set). Returns statistics: steps,
     published counts per topic, wall time, real-time factor, the log path."""
-    from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    ctx = Context()
-    key = "ROS_AUTOMATIC_DISCOVERY_RANGE"  # read by the middleware at init: keep the demo on this machine
-    saved = os.environ.get(key)
-    if localhost_only and saved is None:
-        os.environ[key] = "LOCALHOST"
-    try:
-        rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    finally:
-        if saved is None:
-            os.environ.pop(key, None)
+    ctx = init_context(domain_id, localhost_only)
     try:
         overrides = [Parameter("tables", value=str(tables_path)), Parameter("mcap_path", value=str(mcap_path)),
                      Parameter("mcap_overwrite", value=bool(mcap_overwrite)),
