@@ -205,7 +205,9 @@ def test_steered_node_turns_to_starboard_rejects_bad_commands_and_logs_them(smal
     lim = math.radians(steering["rudder_max_deg"])
     assert rudder.max() <= lim * (1 + 1e-12) and rudder.max() > 0.99 * lim   # saturated by the steering gear
     imu = list(log.of("/ship_motion/imu"))
-    assert all(m.decoded.linear_acceleration_covariance[0] == -1.0 for m in imu[:5])   # not provided (README)
+    # the steered ship's specific force (SteeredShipSimulation.imu): provided, about +g on z up (FLU) at the start
+    assert all(m.decoded.linear_acceleration_covariance[0] == 0.0 and abs(m.decoded.linear_acceleration.z - 9.81) < 0.5
+               for m in imu[:5])
 
     # REP 103: a starboard turn is a negative yaw rate about z up; the heading goes from +y (north) toward +x
     q = odom[-1].decoded.pose.pose.orientation

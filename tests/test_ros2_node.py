@@ -514,7 +514,7 @@ def test_run_demo_in_process_and_read_back(tables_path, tmp_path):
 
 @pytest.mark.parametrize("args,message", [
     ([], "parameter 'tables'"),
-    (["-p", "tables:=/nonexistent/t.npz"], "No such file"),
+    (["-p", "tables:=/nonexistent/t.npz"], "does not exist"),
     (["-p", "tables:=TABLE", "-p", "rate_hz:=50"], "float literal"),
     (["-p", "tables:=TABLE", "-p", "waves.kind:=regular", "-p", "waves.period:=60.0"], "wave period"),
     (["-p", "tables:=TABLE", "-p", "waves.hz:=2.0"], "unknown parameter(s) 'waves.hz' (did you mean 'waves.hs'?)"),
