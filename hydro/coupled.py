@@ -35,6 +35,7 @@ from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
 from hydro.timedomain.model import InputError, ShipMotionModel, check_finite
 from hydro.timedomain.simulation import ShipSimulation, load_model_data
+from hydro.timedomain.stack import ModelStack
 
 __all__ = ["SteeredShipSimulation", "SteeredOutputs", "speed_weights", "V0_TOLERANCE"]
 
@@ -114,6 +115,8 @@ class SteeredShipSimulation:
         # one ShipSimulation per table speed: its model, sea-state handling and checks
         self.wave_models = [ShipSimulation(tables, m, dt=self.dt, fn_index=k, heading_deg=heading)
                             for k, m in enumerate(memories)]
+        self._stack = ModelStack([s.model for s in self.wave_models])  # all speeds stepped as one
+        self._max_drift_deg = self.wave_models[0].max_drift_deg
         self.on_warning = on_warning
         self.warnings: list[str] = []
         self._excursion = {"speed": False, "drift": False}
@@ -209,8 +212,10 @@ class SteeredShipSimulation:
         self._held = None
 
     # ------------------------------------------------------------------ stepping
-    def _warn(self, key: str, active: bool, message: str):
+    def _warn(self, key: str, active: bool, message):
+        """Report `message()` once per excursion (message: a callable, formatted only when it is reported)."""
         if active and not self._excursion[key]:
+            message = message()
             self.warnings.append(message)
             if self.on_warning is not None:
                 self.on_warning(message)
@@ -220,16 +225,18 @@ class SteeredShipSimulation:
         """The mean course of the manoeuvring state to every seakeeping model (clamped for the coefficients)."""
         sk = seakeeping_inputs(self.state)
         w, clamped = speed_weights(self.speeds, sk.U)
-        self._warn("speed", clamped, f"t = {self.t:.2f} s: speed {sk.U:.3f} m/s outside the table's speeds "
-                                     f"{self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the wave-frequency "
-                                     "coefficients are those of the nearest table speed")
-        lim = self.max_drift_deg
+        self._warn("speed", clamped, lambda: f"t = {self.t:.2f} s: speed {sk.U:.3f} m/s outside the table's speeds "
+                                             f"{self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the wave-frequency "
+                                             "coefficients are those of the nearest table speed")
+        lim = self._max_drift_deg
         b = sk.beta0_deg
-        self._warn("drift", abs(b) > lim, f"t = {self.t:.2f} s: drift angle {b:.2f} deg beyond the table's "
-                                          f"+-{lim:g} deg: the wave-frequency model uses {math.copysign(lim, b):g} deg")
+        self._warn("drift", abs(b) > lim, lambda: f"t = {self.t:.2f} s: drift angle {b:.2f} deg beyond the table's "
+                                                  f"+-{lim:g} deg: the wave-frequency model uses "
+                                                  f"{math.copysign(lim, b):g} deg")
         b = max(-lim, min(lim, b))
-        for s in self.wave_models:
-            s.model.set_course(sk.heading_deg, b, sk.U, v0_tolerance=V0_TOLERANCE)
+        if not sk.U > 0:
+            raise InputError(f"t = {self.t:.2f} s: speed {sk.U!r} m/s: the seakeeping model needs a forward speed > 0")
+        self._stack.set_course(sk.psi, self.wave_models[0].model.tables.drift(b), sk.U, v0_tolerance=V0_TOLERANCE)
         self.weights = w
         if self.course_log is not None:
             self.course_log.append((self.t, sk.U, b, sk.heading_deg))
@@ -257,8 +264,11 @@ class SteeredShipSimulation:
             self._apply_course()
             self._step_manoeuvring(h)
             t_next = self.t + h if t_end - (self.t + h) > 1e-9 else t_end
-            for s in self.wave_models:
-                s.advance_to(t_next, outputs=False)
+            together = abs(h - self.dt) <= 1e-9 and all(s._fade_end is None for s in self.wave_models) \
+                and self._stack.step(t_next)
+            if not together:  # a ramp or fade running, or a partial step: each model by itself
+                for s in self.wave_models:
+                    s.advance_to(t_next, outputs=False)
             self.t = t_next
         return self.outputs()
 

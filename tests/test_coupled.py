@@ -325,3 +325,32 @@ def test_imu_specific_force_equals_the_second_difference_of_the_pose_plus_gravit
     assert size > 0.05  # a turn in waves: the accelerations are there
     # 3 %: the terms left out (psi_ddot eta2, the cos(phi) of the manoeuvring kinematics) measured 1.5 %
     assert np.max(np.abs(f - f_fd)) <= 0.03 * size
+
+
+def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_speed_path):
+    """hydro.timedomain.stack: one step of all table speeds at once is each model's own step (to rounding), through
+    a hard turn in a short-crested sea (heading through several cells of the table's chi grid, the drift and the
+    speed changing, the lateral-current correction re-discretised) and a rudder reversal."""
+    from hydro.timedomain.simulation import IrregularSeaSpec
+
+    sims = [SteeredShipSimulation.from_file(multi_speed_path, dt=0.1) for _ in range(2)]
+    sims[1]._stack.step = lambda t_new=None: False            # the reference: every model by itself
+    for sim in sims:
+        sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=250.0, n_frequencies=24, n_directions=5,
+                                       spreading_s=2.0, seed=3), ramp_s=5.0)
+        sim.set_rudder(math.radians(35.0))
+    rows = [[], []]
+    for k in range(1, 1201):
+        for sim, r in zip(sims, rows):
+            if k == 700:
+                sim.set_rudder(math.radians(-35.0))
+            o = sim.advance_to(0.1 * k)
+            r.append([o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.v, o.w, o.p, o.q, o.r, o.wave_elevation,
+                      *sim.imu().linear_acceleration])
+    a, b = np.array(rows[0]), np.array(rows[1])
+    turned = np.degrees(np.abs(b[:, 5] - b[0, 5]).max())
+    assert turned > 20.0, turned          # more than a 15-deg cell of the chi grid: every component changed cell
+    wave = b[:, [2, 3, 4, 7, 8, 9, 11, 14]]                         # heave, roll, pitch, w, p, q, elevation, f_z
+    assert np.abs(wave).max(axis=0).min() > 0.0
+    scale = np.abs(b).max(axis=0)
+    assert np.all(np.abs(a - b).max(axis=0) <= 1e-9 * scale), np.abs(a - b).max(axis=0) / scale

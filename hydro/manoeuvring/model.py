@@ -87,6 +87,15 @@ class ManoeuvringModel:
                                                   "vphiphi", "rrphi", "rphiphi")) for f in "YKN"}
         self._c.mmy = c.m + c.my
         self._c.mmx = c.m + c.mx
+        a = self.actuators
+        # the constants of _rates in one tuple (bound to locals there in one unpacking)
+        self._rate_constants = (
+            self.L, a.rudder_max, a.rudder_time_constant, a.rudder_rate_max, a.shaft_max_rpm / 60.0,
+            a.shaft_low_speed_rps, a.shaft_time_constant_coefficient, a.shaft_time_constant_low,
+            c.ga, c.cRr, c.cRrrr, c.cRrrv, c.xp, c.wp, c.tau, c.cpv, c.cpr, self._D, c.KT0, c.KT1, c.epsilon,
+            self._race, self._fn_coef, self._thrust_coef, c.Xuu, c.t, c.Xvr, c.Xvv, c.Xrr, c.Xphiphi, c.cRX, c.mmy,
+            c.mmx, self._ah1, c.zR, c.mx * c.lx, self._w_coef * self._gm_over_L, self._n_arm, self._Minv,
+            self._m11, self._poly["Y"], self._poly["K"], self._poly["N"])
 
     # ---------------------------------------------------------------- checks
     def check_state(self, state) -> np.ndarray:
@@ -134,9 +143,9 @@ class ManoeuvringModel:
     # ---------------------------------------------------------------- equations
     def _rates(self, s, cmd, ns):
         """State derivative from components s (10) and command (2): floats (ns=_SCALAR) or arrays (ns=_ARRAY)."""
-        c = self._c
-        a = self.actuators
-        L = self.L
+        (L, rudder_max, T_delta, rudder_rate_max, n_max, n_low, Tm_coef, Tm_low, ga, cRr, cRrrr, cRrrv, xp, wp, tau,
+         cpv, cpr, D, KT0, KT1, epsilon, race, fn_coef, thrust_coef, Xuu, t_ded, Xvr, Xvv, Xrr, Xphiphi, cRX, mmy,
+         mmx, ah1, zR, mx_lx, w_gm, n_arm, Minv, m11, pY, pK, pN) = self._rate_constants
         u_d, v_d, r_d, _, _, psi, p_d, phi, delta, n_rpm = s
         U2 = u_d * u_d + v_d * v_d
         U = ns.sqrt(U2)
@@ -146,39 +155,39 @@ class ManoeuvringModel:
         p = p_d * L / U
         n = n_rpm / 60.0                                  # rps
         # actuators
-        delta_c = ns.clip(cmd[0], -a.rudder_max, a.rudder_max)
-        delta_dot = ns.clip((delta_c - delta) / a.rudder_time_constant, -a.rudder_rate_max, a.rudder_rate_max)
-        n_c = ns.clip(cmd[1] / 60.0, 0.0, a.shaft_max_rpm / 60.0)
-        Tm = ns.where(n > a.shaft_low_speed_rps, a.shaft_time_constant_coefficient / n, a.shaft_time_constant_low)
+        delta_c = ns.clip(cmd[0], -rudder_max, rudder_max)
+        delta_dot = ns.clip((delta_c - delta) / T_delta, -rudder_rate_max, rudder_rate_max)
+        n_c = ns.clip(cmd[1] / 60.0, 0.0, n_max)
+        Tm = ns.where(n > n_low, Tm_coef / n, Tm_low)
         n_dot = 60.0 * (n_c - n) / Tm                     # rpm/s
         # propeller and rudder
-        vR = c.ga * v + c.cRr * r + c.cRrrr * r * r * r + c.cRrrv * r * r * v
-        vp = v + c.xp * r
-        uP = u * ((1.0 - c.wp) + c.tau * (vp * vp + c.cpv * v + c.cpr * r))
-        J = uP * U / (n * self._D)
-        KT = c.KT0 + c.KT1 * J
-        uR = uP * c.epsilon * ns.sqrt(1.0 + self._race * KT / (J * J))
+        vR = ga * v + cRr * r + cRrrr * r * r * r + cRrrv * r * r * v
+        vp = v + xp * r
+        uP = u * ((1.0 - wp) + tau * (vp * vp + cpv * v + cpr * r))
+        J = uP * U / (n * D)
+        KT = KT0 + KT1 * J
+        uR = uP * epsilon * ns.sqrt(1.0 + race * KT / (J * J))
         alphaR = delta + ns.atan(vR / uR)
-        FN = self._fn_coef * (uR * uR + vR * vR) * ns.sin(alphaR)
-        T = self._thrust_coef * KT * n * abs(n) / U2
+        FN = fn_coef * (uR * uR + vR * vR) * ns.sin(alphaR)
+        T = thrust_coef * KT * n * abs(n) / U2
         FNc = FN * ns.cos(delta)
-        # hull polynomials
+        # hull polynomials: coefficients of (v, r, p, phi, v^3, r^3, v^2 r, v r^2, v^2 phi, v phi^2, r^2 phi, r phi^2)
         vv, rr, ff = v * v, r * r, phi * phi
-        terms = (v, r, p, phi, vv * v, rr * r, vv * r, v * rr, vv * phi, v * ff, rr * phi, r * ff)
+        t4, t5, t6, t7, t8, t9, t10, t11 = vv * v, rr * r, vv * r, v * rr, vv * phi, v * ff, rr * phi, r * ff
 
         def poly(k):
-            return sum(map(operator.mul, self._poly[k], terms))
+            return (k[0] * v + k[1] * r + k[2] * p + k[3] * phi + k[4] * t4 + k[5] * t5 + k[6] * t6 + k[7] * t7
+                    + k[8] * t8 + k[9] * t9 + k[10] * t10 + k[11] * t11)
 
         ur = u * r
-        X = (c.Xuu * u * u + (1.0 - c.t) * T + c.Xvr * v * r + c.Xvv * vv + c.Xrr * rr + c.Xphiphi * ff
-             + c.cRX * FN * ns.sin(delta) + c.mmy * v * r)
-        Y = poly("Y") + self._ah1 * FNc - c.mmx * ur
-        K = (poly("K") - self._ah1 * c.zR * FNc + c.mx * c.lx * ur
-             - self._w_coef / U2 * self._gm_over_L * phi)
-        N = poly("N") + self._n_arm * FNc
-        (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = self._Minv
+        X = (Xuu * u * u + (1.0 - t_ded) * T + Xvr * v * r + Xvv * vv + Xrr * rr + Xphiphi * ff
+             + cRX * FN * ns.sin(delta) + mmy * v * r)
+        Y = poly(pY) + ah1 * FNc - mmx * ur
+        K = poly(pK) - ah1 * zR * FNc + mx_lx * ur - w_gm / U2 * phi
+        N = poly(pN) + n_arm * FNc
+        (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = Minv
         acc = U2 / L
-        u_dot = X * acc / self._m11
+        u_dot = X * acc / m11
         v_dot = (a11 * Y + a12 * K + a13 * N) * acc
         p_dot = (a21 * Y + a22 * K + a23 * N) * acc / L
         r_dot = (a31 * Y + a32 * K + a33 * N) * acc / L
@@ -203,10 +212,11 @@ class ManoeuvringModel:
     def _step_scalar(self, x: tuple, cmd: tuple, dt: float) -> tuple:
         f = self._rates
         ns = _SCALAR
+        h2 = 0.5 * dt
         k1 = f(x, cmd, ns)
-        k2 = f(tuple(a + 0.5 * dt * b for a, b in zip(x, k1)), cmd, ns)
-        k3 = f(tuple(a + 0.5 * dt * b for a, b in zip(x, k2)), cmd, ns)
-        k4 = f(tuple(a + dt * b for a, b in zip(x, k3)), cmd, ns)
+        k2 = f([a + h2 * b for a, b in zip(x, k1)], cmd, ns)
+        k3 = f([a + h2 * b for a, b in zip(x, k2)], cmd, ns)
+        k4 = f([a + dt * b for a, b in zip(x, k3)], cmd, ns)
         h6 = dt / 6.0
         out = [a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
         # the servos converge monotonically on their (limited) commands; the clip only removes round-off

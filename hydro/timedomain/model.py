@@ -374,9 +374,15 @@ class ShipMotionModel:
         U = check_finite("course speed", speed)
         if U <= 0:
             raise InputError(f"course speed {U} m/s must be > 0")
-        self.heading = math.radians(self._check_heading(heading_deg))
-        self._set_drift_value(b)
-        self.course_speed = U
+        self.set_checked_course(math.radians(self._check_heading(heading_deg)), Drift(b), U, v0_tolerance)
+
+    def set_checked_course(self, heading_rad: float, drift: Drift, speed: float, v0_tolerance: float = 0.0):
+        """set_course with inputs already checked (a finite heading [rad], a Drift within the table's range, a
+        finite speed > 0): for callers that give the same course to several models (hydro.timedomain.stack)."""
+        self.heading = heading_rad
+        self.drift = drift
+        self.beta0 = drift.beta0
+        self.course_speed = speed
         if self.current_correction and abs(self.V0 - self._v0_discretised) > v0_tolerance:
             self._discretise()
 

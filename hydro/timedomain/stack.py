@@ -1,0 +1,200 @@
+"""Several time-domain models on one mean course, stepped as one (the seakeeping models of the table speeds of a
+steered ship, hydro.coupled).
+
+The models (hydro.timedomain.model.ShipMotionModel, one per table speed) share the ship, the time step, the mean
+course (heading psi, drift beta0, speed U) and the sea state; they differ in the tables' coefficients of their speed:
+the exciting forces F1, F_tau and the discrete system (Phi, G0, G1) with its memory states. One step of dt of all K
+models is the step of each model (ShipMotionModel._advance, first-order hold), computed together:
+
+- the kinematics once: the course velocity (vn, ve), the phases theta_k += dt (omega_k + vn nu_k cos mu_k +
+  ve nu_k sin mu_k) and the phasors b_k = a_k g_k e^{i theta_k} (a_k amplitude, g_k the constant gain of a finished
+  ramp), and tau_k = V0 omega_e0,k / g of every wave component k;
+- the exciting force of every model from one real matrix product. The relative directions chi_k = psi - mu_k fall
+  in cells of the table's chi grid, where each model's F1 and F_tau are linear in |chi| (the interpolation of
+  model._Excitation, mirrored for chi < 0): F = LO + w D with LO the cell's lower node, D the difference to its upper
+  node and w the position in the cell. So
+
+      F(model) = Re[ b @ LO1 + (b w) @ D1 + (b tau) @ LOt + (b tau w) @ Dt ],
+
+  with LO, D (n_components, 5 K) gathered once per set of cells (again only when a component changes cell);
+  on a constant course the force matrix a_k (F1 + tau F_tau) is kept and the force is Re(b @ F);
+- the linear step of every model from one batched product with [Phi | G0 | G1] (K, n, n + 10), the models' state
+  vectors padded to the largest memory order n with zeros (padded states stay zero).
+
+The result equals each model's own step to rounding (tests/test_coupled.py). Each step writes back every model's
+state, previous force, phases, time and position, so the models can go on by themselves at any time (ramps and
+cross-fades of the sea state, steps shorter than dt, block runs): `step` returns False, doing nothing, whenever the
+models must step by themselves (a ramp or fade running; a step other than dt).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hydro.drift import Drift
+from hydro.timedomain.model import _MIRROR, ShipMotionModel
+
+__all__ = ["ModelStack"]
+
+_MIRROR10 = np.concatenate([_MIRROR, -_MIRROR])
+
+
+class ModelStack:
+    """K ShipMotionModels of one ship and time step (the same sea state set on each), stepped together (see the
+    module docstring)."""
+
+    def __init__(self, models: list[ShipMotionModel]):
+        if not models:
+            raise ValueError("a model stack needs at least one model")
+        dt = models[0].dt
+        if any(m.dt != dt for m in models):
+            raise ValueError("the models of a stack must have the same time step")
+        self.models = list(models)
+        self.dt = dt
+        self._system_key = self._sea_key = self._cells = None
+
+    # ------------------------------------------------------------------ course
+    def set_course(self, heading_rad: float, drift: Drift, speed: float, v0_tolerance: float = 0.0):
+        """The same checked mean course for every model (ShipMotionModel.set_checked_course)."""
+        for m in self.models:
+            m.set_checked_course(heading_rad, drift, speed, v0_tolerance)
+
+    # ------------------------------------------------------------------ cached matrices
+    def _system(self):
+        """[Phi | G0 | G1] of every model, padded to the largest order: (K, n, n + 10); rebuilt when a model was
+        re-discretised."""
+        key = tuple(id(m.Phi) for m in self.models)
+        if self._system_key != key:
+            n = max(m.Phi.shape[0] for m in self.models)
+            W = np.zeros((len(self.models), n, n + 10))
+            for k, m in enumerate(self.models):
+                nk = m.Phi.shape[0]
+                W[k, :nk, :nk] = m.Phi
+                W[k, :nk, n:n + 5] = m.G0
+                W[k, :nk, n + 5:] = m.G1
+            self._W, self._n = W, n
+            self._X = np.zeros((len(self.models), n + 10))
+            self._system_key = key
+            self._system_refs = [m.Phi for m in self.models]  # keeps the ids in the key unique
+        return self._W
+
+    def _sea(self):
+        """The stacked exciting-force coefficients of the models' wave components, (n_chi, n_comp, K, 10) complex
+        (F1 | F_tau of each model), or None in calm water; rebuilt when the sea state changed."""
+        ms = self.models
+        key = tuple(id(m._components) for m in ms) + tuple(id(getattr(m, "_exc", None)) for m in ms)
+        if self._sea_key != key:
+            c = ms[0]._components
+            if c is None or any(m._components is None for m in ms):
+                self._FF = None
+            else:
+                self._FF = np.stack([np.concatenate([m._exc.F1, m._exc.Ft], axis=2) for m in ms], axis=2)
+                self._chi_grid = ms[0]._exc.chi_grid
+                self._dg = np.diff(self._chi_grid)
+                self._k_cos, self._k_sin = ms[0]._k_cos, ms[0]._k_sin
+            self._sea_key = key
+            self._sea_refs = [(m._components, getattr(m, "_exc", None)) for m in ms]
+            self._cells = None
+        return self._FF
+
+    # ------------------------------------------------------------------ stepping
+    def steppable(self) -> bool:
+        """True when the next step of dt can be taken together: every model at the same time with the same
+        components, and their gains constant (no ramp or fade running at the new time)."""
+        m0 = self.models[0]
+        t_new = m0.t + self.dt
+        if m0._sea is not None and not t_new >= m0._sea.steady_after:
+            return False
+        return all(m.t == m0.t and (m._components is None) == (m0._components is None) for m in self.models)
+
+    def step(self, t_new: float | None = None) -> bool:
+        """One step of dt of every model (to t_new, default t + dt); False (nothing done) when they must step by
+        themselves (see steppable)."""
+        if not self.steppable():
+            return False
+        ms = self.models
+        m0 = ms[0]
+        h = self.dt
+        t_new = m0.t + h if t_new is None else t_new
+        W = self._system()
+        FF = self._sea()
+        vn, ve = m0._course_velocity()
+        K = len(ms)
+        if FF is None:
+            F = np.zeros((K, 5))
+            phase = None
+        else:
+            c = m0._components
+            phase = m0._phase + h * (c.omega + vn * self._k_cos + ve * self._k_sin)
+            b = m0._amplitudes(t_new) * np.exp(1j * phase)
+            F = self._forces(b, c, m0).reshape(K, 5)
+        n = self._n
+        X = self._X
+        for k, m in enumerate(ms):
+            X[k, :m.state.size] = m.state
+            X[k, n:n + 5] = m._F_prev
+        X[:, n + 5:] = F
+        S = np.matmul(W, X[:, :, None])[:, :, 0]
+        for k, m in enumerate(ms):
+            m.state = S[k, :m.state.size]
+            m._F_prev = F[k]
+            m.t = t_new
+            m.north += vn * h
+            m.east += ve * h
+            if phase is not None:
+                m._phase = phase
+        return True
+
+    def _forces(self, b: np.ndarray, c, m0) -> np.ndarray:
+        """Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of every model, (5 K,)."""
+        psi = m0.heading
+        cells = self._cells
+        if cells is not None:
+            w = cells[0] * psi + cells[1]   # the position in each component's cell, linear in psi within it
+            if not (w.min() >= 0.0 and w.max() <= 1.0):
+                cells = None
+        if cells is None:
+            cells = self._cells = self._gather_cells(psi, c)
+            w = cells[0] * psi + cells[1]
+        R, coef = cells[2], cells[3]
+        # tau = V0 omega_e0 / g (hydro.drift.Drift.tau), omega_e0 = omega + nu U cos chi (encounter_frequency) with
+        # nu cos chi = cos(psi) nu cos(mu) + sin(psi) nu sin(mu)
+        U = m0.course_speed
+        tau = (m0.drift.lateral_velocity(U) / m0.g) * (
+            c.omega + U * (math.cos(psi) * self._k_cos + math.sin(psi) * self._k_sin))
+        n = b.size
+        bw, bt = b * w, b * tau
+        for q, v in enumerate((b, bw, bt, bt * w)):
+            coef[2 * q * n:(2 * q + 1) * n] = v.real
+            coef[(2 * q + 1) * n:(2 * q + 2) * n] = v.imag
+        return coef @ R
+
+    def _gather_cells(self, psi: float, c):
+        """The chi cells of the components at heading psi: (slope, offset) of the cell position w = slope psi +
+        offset, the real matrix R (8 n_comp, 5 K) of [LO1, D1, LOt, Dt] (real and -imaginary rows) and a coefficient
+        buffer; model._Excitation.at's interpolation: chi wrapped to [-pi, pi), linear in |chi| on the chi grid,
+        mirrored for chi < 0."""
+        chi = (psi - c.direction + math.pi) % (2 * math.pi) - math.pi
+        g = self._chi_grid
+        a = np.abs(chi)
+        j = np.clip(np.searchsorted(g, a) - 1, 0, g.size - 2)
+        s = np.where(chi < 0, -1.0, 1.0)             # |chi| = s (psi + (chi - psi)) within the cell
+        slope = s / self._dg[j]
+        offset = (s * (chi - psi) - g[j]) / self._dg[j]
+        FF = self._FF
+        i = np.arange(j.size)
+        sign = np.where((chi < 0)[:, None], _MIRROR10, 1.0)[:, None, :]       # (n_comp, 1, 10)
+        LO = FF[j, i] * sign                                                   # (n_comp, K, 10)
+        D = FF[j + 1, i] * sign - LO
+        n = j.size
+        R = np.empty((8 * n, LO.shape[1] * 5))
+        for q, B in enumerate((LO[..., :5], D[..., :5], LO[..., 5:], D[..., 5:])):  # times b, b w, b tau, b tau w
+            B = B.reshape(n, -1)
+            R[2 * q * n:(2 * q + 1) * n] = B.real
+            R[(2 * q + 1) * n:(2 * q + 2) * n] = -B.imag
+        return slope, offset, R, np.empty(8 * n)
+
+    def wave_elevation(self) -> float:
+        return self.models[0].wave_elevation()
