@@ -127,7 +127,8 @@ def help_text() -> str:
     lines = ["usage: ship-motion-node --ros-args -p tables:=FILE.npz [-p NAME:=VALUE ...]",
              "",
              "ROS 2 node publishing the motions of a drifting ship in waves (~/odom, ~/pose, ~/imu, "
-             "~/wave_elevation, ~/events; /tf to the MCAP log), subscribing ~/cmd_velocity, or with "
+             "~/wave_elevation, ~/events, /tf; without tf2_msgs /tf to the MCAP log only), subscribing "
+             "~/cmd_velocity, or with "
              "steering:=rudder ~/cmd_rudder and ~/cmd_propeller_rpm (and publishing ~/rudder_angle, ~/shaft_rpm, "
              "~/speed, ~/drift_angle); logs to MCAP.",
              "Float parameters need a float literal (rate_hz:=50.0). Unknown parameter names are refused.",

@@ -202,7 +202,8 @@ def _compile_jobs(prefix: pathlib.Path, gen: pathlib.Path, out: pathlib.Path, to
     generator_c = shared(tools["cc"], c_flags, sorted(gc.glob("*.c")), f"lib{p}__rosidl_generator_c.so",
                          dep_libs("rosidl_generator_c") + runtime)
     own_c = [f"-l{p}__rosidl_generator_c"]
-    typesupport_c = shared(tools["cxx"], cxx_flags, [gen / "typesupport_c" / p / "msg" / "tf_message__type_support.cpp"],
+    typesupport_c = shared(tools["cxx"], cxx_flags,
+                           [gen / "typesupport_c" / p / "msg" / "tf_message__type_support.cpp"],
                            f"lib{p}__rosidl_typesupport_c.so",
                            own_c + ["-lrosidl_typesupport_c"] + dep_libs("rosidl_generator_c") + runtime)
     fastrtps_c = shared(tools["cxx"], cxx_flags,
@@ -236,9 +237,9 @@ def _compile(groups: list[list], workers: int) -> None:
         result = subprocess.run(cmd, capture_output=True, text=True)
         if result.returncode != 0:
             lines = [line for line in (result.stderr + result.stdout).splitlines() if "error" in line.lower()]
-            first = lines[0] if lines else (result.stderr.strip().splitlines() or ["?"])[-1]
-            raise BuildError(f"{pathlib.Path(cmd[0]).name} failed building {pathlib.Path(cmd[cmd.index('-o') + 1]).name}:"
-                             f" {first.strip()}")
+            last = (result.stderr.strip().splitlines() or [f"exit status {result.returncode}"])[-1]
+            target = pathlib.Path(cmd[cmd.index("-o") + 1]).name
+            raise BuildError(f"{pathlib.Path(cmd[0]).name} failed building {target}: {(lines or [last])[0].strip()}")
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
         for group in groups:

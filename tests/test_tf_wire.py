@@ -58,7 +58,8 @@ def test_built_type_has_jazzys_type_hash_and_encodes_as_the_schema_says():
     from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
 
     share = pathlib.Path(sys.prefix) / "share" / "tf2_msgs" / "msg"
-    hashes = {h["type_name"]: h["hash_string"] for h in json.loads((share / "TFMessage.json").read_text())["type_hashes"]}
+    description = json.loads((share / "TFMessage.json").read_text())
+    hashes = {h["type_name"]: h["hash_string"] for h in description["type_hashes"]}
     assert hashes["tf2_msgs/msg/TFMessage"] == JAZZY_TFMESSAGE_HASH
     # CDR from the compiled Fast DDS type support against mcap_ros2's encoder and decoder, built independently from
     # the .msg schema text, for no transform, one and three (strings of different lengths shift the alignment): the
