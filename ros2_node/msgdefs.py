@@ -6,7 +6,7 @@ type it depends on (recursively, each once, in first-use order) after a separato
 `MSG: pkg/Type`. `message_class("nav_msgs/msg/Odometry")` imports the rclpy message class. Definitions of types
 not installed here (tf2_msgs/msg/TFMessage) are read from this package's msg/ folder, after the installed ones;
 `serializer(name)` gives the CDR encoder of a type: rclpy's where the type is importable, else mcap_ros2's
-encoder built from the schema text.
+encoder built from the schema text; either takes a message or a dict of its (top-level) fields.
 """
 
 from __future__ import annotations
@@ -123,9 +123,10 @@ def message_class(name: str):
 @functools.lru_cache(maxsize=None)
 def serializer(name: str):
     """msg -> CDR bytes for type 'pkg/msg/Type': rclpy.serialization.serialize_message if the type is importable,
-    else the encoder mcap_ros2 builds from schema_text(name) (it takes rclpy messages or dicts for the fields)."""
+    else the encoder mcap_ros2 builds from schema_text(name) (it takes rclpy messages or dicts for the fields). Both
+    take a message or a dict of the type's top-level fields, whether or not the type is installed."""
     try:
-        message_class(name)
+        cls = message_class(name)
     except ImportError:
         from mcap_ros2._dynamic import serialize_dynamic
 
@@ -133,4 +134,7 @@ def serializer(name: str):
         return serialize_dynamic(f"{pkg}/msg/{typ}", schema_text(name))[f"{pkg}/msg/{typ}"]
     from rclpy.serialization import serialize_message
 
-    return serialize_message
+    def encode(msg):
+        return serialize_message(cls(**msg) if isinstance(msg, dict) else msg)
+
+    return encode

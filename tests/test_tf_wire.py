@@ -33,7 +33,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import deserialize_message, serialize_message
 
 from ros2_node.mcap_log import read_log
-from ros2_node.msgdefs import schema_text
+from ros2_node.msgdefs import schema_text, serializer
 
 DOMAIN = 76
 RATE = 50.0
@@ -74,6 +74,8 @@ def test_built_type_has_jazzys_type_hash_and_encodes_as_the_schema_says():
         expected = [_fields(t) for t in transforms]
         assert [_fields(t) for t in decode(wire).transforms] == expected
         assert [_fields(t) for t in deserialize_message(reference, TFMessage).transforms] == expected
+        logged = serializer(name)({"transforms": transforms})  # the node's MCAP encoder (rclpy's here), from a dict
+        assert [_fields(t) for t in deserialize_message(logged, TFMessage).transforms] == expected
 
 
 def _fields(t):
