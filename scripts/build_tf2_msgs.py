@@ -5,8 +5,8 @@ generators (rosidl_adapter, rosidl_generator_type_description, rosidl_generator_
 supports rosidl_typesupport_c, _fastrtps_c, _introspection_c), the runtime libraries and the headers of the messages
 TFMessage depends on (geometry_msgs, std_msgs, builtin_interfaces). This script runs those generators on
 ros2_node/msg/tf2_msgs/msg/TFMessage.msg, compiles the generated C/C++ sources with the system's cc/c++, packs the
-result as a local wheel laid out like the ROS wheels' message packages and pip-installs it (so `pip uninstall
-hydro-drift-tf2-msgs` removes every file again):
+result as a local wheel laid out like the ROS wheels' message packages and pip-installs it (`pip uninstall
+hydro-drift-tf2-msgs` removes its files again):
 
     site-packages/tf2_msgs/                      Python package: msg/_tf_message.py and the extension modules
                                                  tf2_msgs_s__rosidl_typesupport_{c,fastrtps_c,introspection_c}.so
