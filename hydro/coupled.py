@@ -30,10 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hydro.limits import check_advance_steps
 from hydro.manoeuvring import ManoeuvringModel, load_coefficients, loading_from_ship, seakeeping_inputs
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
-from hydro.timedomain.model import InputError, ShipMotionModel, check_finite
+from hydro.timedomain.model import InputError, ShipMotionModel, check_angle, check_finite
 from hydro.timedomain.simulation import ShipSimulation, load_model_data
 
 __all__ = ["SteeredShipSimulation", "SteeredOutputs", "speed_weights", "V0_TOLERANCE"]
@@ -105,7 +106,7 @@ class SteeredShipSimulation:
             raise InputError(f"{len(memories)} memory fits for {self.speeds.size} table speeds")
         self.manoeuvring = ManoeuvringModel(coefficients)
         self.manoeuvring.check_dt(self.dt)
-        heading = check_finite("heading_deg", heading_deg)
+        heading = check_angle("heading_deg", heading_deg)
         if rpm is None:  # the shaft speed whose straight run has the table's (middle) speed
             rpm = self._rpm_for_speed(float(self.speeds[self.speeds.size // 2]))
         rpm = check_finite("rpm", rpm)
@@ -181,12 +182,12 @@ class SteeredShipSimulation:
     # ------------------------------------------------------------------ inputs
     def set_rudder(self, rudder_command_rad: float):
         """Rudder command [rad] (+ to starboard); saturated at the rudder limit by the steering gear model."""
-        c = self.manoeuvring.check_command([rudder_command_rad, self.command[1]])
+        c = self.manoeuvring.check_command([check_finite("rudder command", rudder_command_rad), self.command[1]])
         self.command = c.astype(float)
 
     def set_rpm(self, rpm_command: float):
         """Shaft-speed command [rpm] (>= 0); saturated at the shaft-speed limit by the engine model."""
-        c = self.manoeuvring.check_command([self.command[0], rpm_command])
+        c = self.manoeuvring.check_command([self.command[0], check_finite("shaft-speed command", rpm_command)])
         self.command = c.astype(float)
 
     def set_waves(self, spec, ramp_s: float = 30.0):
@@ -201,6 +202,8 @@ class SteeredShipSimulation:
         present one): u, v, r, p, phi, delta, n stay, the position moves with the held velocity, the heading with
         the held r. None releases it (call release_mean_course)."""
         x = self.manoeuvring.check_state(self.state if state is None else state).astype(float)
+        sk = seakeeping_inputs(x)
+        check_angle("heading psi of the state", sk.heading_deg)   # the seakeeping models' check, before any change
         self._held = x.copy()
         self.state = x.copy()
         self._apply_course()
@@ -252,6 +255,7 @@ class SteeredShipSimulation:
         t_end = check_finite("time", t_end)
         if t_end < self.t - 1e-9:
             raise InputError(f"target time {t_end} lies before the model time {self.t}")
+        check_advance_steps(self.t, t_end, self.dt)
         while t_end - self.t > 1e-9:
             h = min(self.dt, t_end - self.t)
             self._apply_course()
@@ -274,6 +278,7 @@ class SteeredShipSimulation:
         block_s = check_finite("block_s", block_s)
         if duration <= 0 or block_s <= 0:
             raise InputError(f"duration {duration} s and block_s {block_s} s must be > 0")
+        check_advance_steps(0.0, duration, self.dt, name="duration")
         n = int(round(duration / self.dt))
         per_block = max(1, int(round(block_s / self.dt)))
         out = {"t": np.empty(n), "manoeuvring_state": np.empty((n, 10)), "motions": np.empty((n, 5)),

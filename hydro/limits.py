@@ -14,9 +14,10 @@ import math
 import numbers
 
 __all__ = ["BudgetError", "MAX_PANELS", "MAX_LID_POINTS", "MAX_CONTOUR_POINTS", "MAX_LIST_VALUES",
-           "MAX_WAVE_POINTS", "MAX_TABLE_BYTES", "MAX_TABLE_FILE_BYTES", "MAX_MEMORY_ORDER", "MAX_SIM_STEPS",
+           "MAX_WAVE_POINTS", "MAX_TABLE_BYTES", "MAX_TABLE_FILE_BYTES", "MAX_MEMORY_ORDER", "MAX_SIM_STEPS", "MAX_ADVANCE_STEPS",
            "MAX_GRID_POINTS", "MAX_SECTION_WORK", "check_count", "check_panels", "check_section_work", "check_lid", "check_contour_points", "check_list_size",
-           "check_wave_points", "table_bytes", "check_table_build", "check_memory_order", "check_run_length"]
+           "check_wave_points", "table_bytes", "check_table_build", "check_memory_order", "check_run_length",
+           "check_advance_steps"]
 
 #: panels on one section contour (the dense BEM system is (n + lid) x n complex; the work grows like n^2 to n^3:
 #: 1000 panels take ~2 s to set up and ~5 s per frequency on one core, bench/fuzz_report.py)
@@ -42,6 +43,9 @@ MAX_TABLE_FILE_BYTES = 2 * 1024**3
 MAX_MEMORY_ORDER = 60
 #: time steps of one command-line simulation (the output has one row per step: ~200 bytes of CSV each)
 MAX_SIM_STEPS = 5_000_000
+#: time steps of one advance_to call of the simulation API (ShipSimulation, SteeredShipSimulation, the model): at
+#: ~30 us per step ~2.5 min of computing; a target time of 1e300 s is refused at once instead of looping forever
+MAX_ADVANCE_STEPS = 5_000_000
 
 
 class BudgetError(ValueError):
@@ -153,3 +157,15 @@ def check_run_length(duration: float, dt: float) -> int:
         raise BudgetError(f"a run of {duration:g} s (--duration) at dt = {dt:g} s (--dt) has {n} steps, more than "
                           f"the limit of {MAX_SIM_STEPS} (hydro.limits)")
     return n
+
+
+def check_advance_steps(t_from: float, t_end: float, dt: float, name: str = "target time") -> int:
+    """Number of steps of dt from t_from to the target time t_end (finite numbers, t_end >= t_from); BudgetError
+    naming the target time (or `name`, e.g. a run's duration) if it is beyond MAX_ADVANCE_STEPS."""
+    n = (t_end - t_from) / dt - 1e-9     # a float: 1e300 / 1e-3 overflows to inf, not an error
+    if not n <= MAX_ADVANCE_STEPS:
+        span = t_end if name == "target time" else t_end - t_from
+        raise BudgetError(f"{name} {span:g} s is {n:.3g} time steps of dt = {dt:g} s from the model time {t_from:g} s, "
+                          f"more than the limit of {MAX_ADVANCE_STEPS} per advance_to call "
+                          f"(hydro.limits): advance in shorter intervals")
+    return max(math.ceil(n), 0)

@@ -36,6 +36,9 @@ STATE_UNITS = ("m/s", "m/s", "rad/s", "m", "m", "rad", "rad/s", "rad", "rad", "r
 COMMAND_NAMES = ("rudder_command", "shaft_rpm_command")
 COMMAND_UNITS = ("rad", "rpm")
 (U_, V_, R_, XN, YE, PSI, P_, PHI, DELTA, N_) = range(10)
+#: the largest yaw and roll rate of a state, in units of sqrt(g/L) (the Froude scaling of a ship's natural
+#: frequencies): 10 sqrt(g/L) = 2.4 rad/s for a 175 m ship, several times any turn or roll rate
+STATE_RATE_LIMIT = 10.0
 
 _SCALAR = SimpleNamespace(sqrt=math.sqrt, atan=math.atan, sin=math.sin, cos=math.cos,
                           clip=lambda x, lo, hi: min(max(x, lo), hi),
@@ -91,7 +94,10 @@ class ManoeuvringModel:
     # ---------------------------------------------------------------- checks
     def check_state(self, state) -> np.ndarray:
         """The state as a float array (..., 10), or ValueError naming what is wrong."""
-        x = np.asarray(state, dtype=float)
+        try:
+            x = np.asarray(state, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:   # strings, None, integers beyond the float range
+            raise ValueError(f"state must be 10 real numbers {STATE_NAMES}: {exc}") from None
         if x.shape[-1:] != (10,):
             raise ValueError(f"state must have 10 components {STATE_NAMES}, got shape {x.shape}")
         _check_finite("state", x)
@@ -100,6 +106,24 @@ class ManoeuvringModel:
                              "scales every non-dimensional quantity)")
         if np.any(x[..., N_] <= 0.0):
             raise ValueError("state shaft speed n must be > 0 rpm (the advance ratio J = u_P/(n D) needs n > 0)")
+        # the domain of the model (docs/theory/manoeuvring.md, "State domain"): beyond it the polynomials give
+        # forces that overflow within a step
+        root_gL = math.sqrt(self._p["g"] * self.L)
+        rate_max = STATE_RATE_LIMIT * math.sqrt(self._p["g"] / self.L)
+        a = self.actuators
+        for name, k, bad, rule in (
+                ("speed U = |(u, v)|", None, np.hypot(x[..., U_], x[..., V_]) > root_gL,
+                 f"<= sqrt(g L) = {root_gL:.4g} m/s (Froude number 1)"),
+                ("yaw rate r", R_, np.abs(x[..., R_]) > rate_max, f"within +-{rate_max:.4g} rad/s"),
+                ("roll rate p", P_, np.abs(x[..., P_]) > rate_max, f"within +-{rate_max:.4g} rad/s"),
+                ("heading psi", PSI, np.abs(x[..., PSI]) > 2000.0 * math.pi, "within +-2000 pi rad (1000 turns)"),
+                ("heel phi", PHI, np.abs(x[..., PHI]) >= 0.5 * math.pi, "within +-pi/2 rad"),
+                ("rudder angle delta", DELTA, np.abs(x[..., DELTA]) > a.rudder_max * (1 + 1e-9),
+                 f"within the rudder limit +-{a.rudder_max:.6g} rad"),
+                ("shaft speed n", N_, x[..., N_] > a.shaft_max_rpm * (1 + 1e-9),
+                 f"<= the shaft-speed limit {a.shaft_max_rpm:g} rpm")):
+            if np.any(bad):
+                raise ValueError(f"state {name} must be {rule}")
         return x
 
     def check_command(self, command) -> np.ndarray:
@@ -272,7 +296,10 @@ class ManoeuvringModel:
         C = a * c.KT0
         if not A < 0.0:
             raise ValueError("straight_run_speed needs Xuu < 0 (resistance)")
-        return (-B - math.sqrt(B * B - 4.0 * A * C)) / (2.0 * A)
+        u = (-B - math.sqrt(B * B - 4.0 * A * C)) / (2.0 * A)
+        if not u > 0.0:   # n^2 underflows for rpm ~ 1e-160
+            raise ValueError(f"shaft speed rpm = {rpm!r} gives no headway (straight-run speed {u!r} m/s)")
+        return u
 
     def straight_run_state(self, rpm: float, psi: float = 0.0) -> np.ndarray:
         """The steady straight-run state at shaft speed rpm, heading psi [rad], at the origin."""

@@ -30,9 +30,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hydro.drift import Drift, DriftRangeError, encounter_frequency
+from hydro.limits import check_advance_steps
 from hydro.timedomain.memory import build_memory, hold_discretisation
 
-__all__ = ["ShipMotionModel", "ModelOutputs", "InputError", "check_finite", "foh_discretisation"]
+__all__ = ["ShipMotionModel", "ModelOutputs", "InputError", "check_finite", "check_angle", "foh_discretisation",
+           "MAX_ANGLE_TURNS"]
+
+#: the largest angle (heading, wave direction, wave phase) accepted, in turns: angles are not wrapped, and 1000
+#: turns keep sin and cos accurate to ~1e-12 rad (a heading of 1e300 deg would have no significant digit left)
+MAX_ANGLE_TURNS = 1000
 
 _MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0])  # y -> -y: sway, roll, yaw change sign
 
@@ -45,9 +51,22 @@ def check_finite(name: str, value) -> float:
     """value as a float if it is a finite real number (not a bool, not a string); else InputError naming it."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InputError(f"{name} must be a number, got {value!r}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond the float range (10**400)
+        raise InputError(f"{name} must be finite, got an integer of {len(str(abs(int(value))))} digits") from None
     if not math.isfinite(v):
         raise InputError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def check_angle(name: str, value, unit: str = "deg") -> float:
+    """check_finite, and |value| at most MAX_ANGLE_TURNS turns (unit "deg" or "rad"); else InputError naming it."""
+    v = check_finite(name, value)
+    limit = MAX_ANGLE_TURNS * (360.0 if unit == "deg" else 2.0 * math.pi)
+    if abs(v) > limit:
+        raise InputError(f"{name} = {v:g} {unit} is beyond +-{limit:g} {unit} ({MAX_ANGLE_TURNS} turns; angles are "
+                         f"not wrapped, so a larger one has lost its precision)")
     return v
 
 
@@ -182,6 +201,10 @@ class ShipMotionModel:
         self.tables = tables
         self.memory = memory
         self.dt = float(dt)
+        n_fn = int(np.asarray(tables.speed).size)
+        if isinstance(fn_index, bool) or not isinstance(fn_index, (int, np.integer)) or not 0 <= fn_index < n_fn:
+            raise InputError(f"fn_index = {fn_index!r} must be an integer in [0, {n_fn - 1}] (the table's "
+                             f"{n_fn} Froude number(s))")
         self.fn_index = int(fn_index)
         self.g = float(tables.metadata["ship"]["g"])
         self.U = float(tables.speed[self.fn_index])
@@ -243,7 +266,7 @@ class ShipMotionModel:
         return self.drift.lateral_velocity(self.course_speed)
 
     def _check_heading(self, h):
-        return check_finite("heading", h)
+        return check_angle("heading", h)
 
     def restoring_matrix(self) -> np.ndarray:
         """The model's total stiffness: hydrostatics C + the speed stiffness C_speed = -D of the heave-pitch block +
@@ -429,11 +452,11 @@ class ShipMotionModel:
         final step, discretised exactly like dt (first-order hold) and cached per step length. Any communication
         step of a co-simulation is therefore honoured exactly; steps shorter than dt only change the excitation's
         piecewise-linear interpolation (error O((omega_e h)^2 / 12), below 1e-4 at dt = 0.05 s)."""
-        if not math.isfinite(t_end):
-            raise InputError(f"target time {t_end} must be finite")
+        t_end = check_finite("target time", t_end)
         remaining = t_end - self.t
         if remaining < -tol:
             raise InputError(f"target time {t_end} lies before the model time {self.t}")
+        check_advance_steps(self.t, t_end, self.dt)
         n = int(math.floor(remaining / self.dt + tol))
         for _ in range(n):
             self._advance(self.dt, self.Phi, self.G0, self.G1)

@@ -25,9 +25,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hydro.limits import check_advance_steps
 from hydro.timedomain import waves as W
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
 from hydro.timedomain.model import InputError, MemoryModel, ModelOutputs, ShipMotionModel
+from hydro.timedomain.model import check_angle
 from hydro.timedomain.model import check_finite as _finite
 
 __all__ = ["ShipSimulation", "RegularWaveSpec", "IrregularSeaSpec", "InputError", "relative_wave_direction",
@@ -35,6 +37,8 @@ __all__ = ["ShipSimulation", "RegularWaveSpec", "IrregularSeaSpec", "InputError"
 
 # the steepest regular wave the linear model accepts (H/lambda; Stokes' limit is 1/7)
 MAX_STEEPNESS = 1.0 / 7.0
+# the largest turn rate of the mean course imu() accepts [rad/s] (57 deg/s; ships turn at a few deg/s)
+MAX_TURN_RATE = 1.0
 
 
 def relative_wave_direction(heading_deg: float, chi_deg: float) -> float:
@@ -96,6 +100,9 @@ def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) ->
     resets, node restarts, the CLI. Raises hydro.tables.table.TableError for a missing or malformed file."""
     from hydro.tables.table import load_tables, read_table_file
 
+    if isinstance(fn_index, bool) or not isinstance(fn_index, (int, np.integer)) or fn_index < 0:
+        raise InputError(f"fn_index = {fn_index!r} must be a non-negative integer (an index of the table's Froude "
+                         f"numbers)")
     blob = read_table_file(path)  # a regular file of bounded size, read once (a FIFO or /dev/zero is refused)
     key = (hashlib.sha256(blob).hexdigest(), int(fn_index), float(r2_target))
     with _CACHE_LOCK:
@@ -120,8 +127,8 @@ def check_wave_spec(tables, spec, t_ramp: float = 0.0, t_start: float = 0.0):
     if isinstance(spec, RegularWaveSpec):
         a = _finite("wave amplitude", spec.amplitude)
         T = _finite("wave period", spec.period)
-        mu = _finite("wave direction", spec.direction_deg)
-        ph = _finite("wave phase", spec.phase)
+        mu = check_angle("wave direction", spec.direction_deg)
+        ph = check_angle("wave phase", spec.phase, "rad")
         if a < 0:
             raise InputError(f"wave amplitude {a} m must be >= 0")
         if T <= 0:
@@ -138,13 +145,15 @@ def check_wave_spec(tables, spec, t_ramp: float = 0.0, t_start: float = 0.0):
     if isinstance(spec, IrregularSeaSpec):
         hs = _finite("significant wave height hs", spec.hs)
         tp = _finite("peak period tp", spec.tp)
-        mu = _finite("wave direction", spec.direction_deg)
+        mu = check_angle("wave direction", spec.direction_deg)
         s = _finite("spreading exponent s", spec.spreading_s)
         if spec.spectrum not in ("jonswap", "pm"):
             raise InputError(f"spectrum must be 'jonswap' or 'pm', got {spec.spectrum!r}")
         gamma = _finite("JONSWAP gamma", spec.gamma)
-        if hs <= 0 or tp <= 0:
-            raise InputError(f"hs = {hs} m and tp = {tp} s must be > 0")
+        if hs <= 0:
+            raise InputError(f"significant wave height hs = {hs} m must be > 0")
+        if tp <= 0:
+            raise InputError(f"peak period tp = {tp} s must be > 0")
         if spec.spectrum == "jonswap" and not 1.0 <= gamma <= 10.0:
             raise InputError(f"JONSWAP gamma = {gamma} must lie in [1, 10]")
         if s < 0:
@@ -171,7 +180,7 @@ def check_wave_spec(tables, spec, t_ramp: float = 0.0, t_start: float = 0.0):
         try:
             return W.IrregularSea(spec.spectrum, **kw)
         except (TypeError, ValueError) as exc:
-            raise InputError(f"sea state: {exc}") from None
+            raise InputError(f"sea state of hs = {hs:g} m, tp = {tp:g} s: {exc}") from None
     raise InputError(f"waves must be a RegularWaveSpec, an IrregularSeaSpec or None, got {type(spec).__name__}")
 
 
@@ -284,7 +293,10 @@ class ShipSimulation:
     # ------------------------------------------------------------------ time
     def advance_to(self, t_end: float, outputs: bool = True) -> ModelOutputs | None:
         """Advance to t_end; the outputs there (None with outputs=False, for callers that read the state)."""
-        t_end = _finite("time", t_end)
+        t_end = _finite("target time", t_end)
+        if t_end < self.model.t - 1e-9:
+            raise InputError(f"target time {t_end} lies before the model time {self.model.t}")
+        check_advance_steps(self.model.t, t_end, self.dt)  # before the fade's part step: a refusal changes nothing
         if self._fade_end is not None and t_end > self._fade_end > self.model.t:
             self.model.advance_to(self._fade_end, outputs=False)
             self._collapse_fade()
@@ -313,6 +325,9 @@ class ShipSimulation:
         eta2, eta3 the wave-induced sway and heave, V0 = -U beta0; a_ned = Rz(psi0) a_c, f = R^T (a_ned - g).
         outputs: this instant's outputs() if the caller has them (saves recomputing them)."""
         rc = _finite("turn rate", turn_rate)
+        if abs(rc) > MAX_TURN_RATE:
+            raise InputError(f"turn rate {rc:g} rad/s is beyond +-{MAX_TURN_RATE:g} rad/s ({math.degrees(MAX_TURN_RATE):g} "
+                             f"deg/s; ships turn at a few deg/s)")
         m = self.model
         o = m.outputs() if outputs is None else outputs
         q, qd, qdd = m.state[0:5], m.state[5:10], m.accelerations()
