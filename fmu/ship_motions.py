@@ -500,7 +500,10 @@ class ShipMotions(Fmi2Slave):
         try:
             sim.check_waves(spec)
         except ValueError as exc:  # InputError: outside the table, too steep, bad spectrum parameters
-            raise _Refused(f"wave inputs (mode {mode}, {WAVE_MODES[mode]}): {exc}") from None
+            used = ("wave_amplitude", "wave_period") if mode == 1 else ("wave_hs", "wave_tp", "wave_gamma",
+                                                                         "wave_spreading")
+            values = ", ".join(f"{k} = {getattr(self, k)!r}" for k in used + ("wave_direction",))
+            raise _Refused(f"wave inputs (mode {mode}, {WAVE_MODES[mode]}: {values}): {exc}") from None
         return spec
 
     def _check_limits(self):

@@ -93,7 +93,7 @@ def test_a_refused_advance_during_a_cross_fade_leaves_the_time_unchanged(small_t
     (lambda x: x.__setitem__(2, 10**400), "state must be 10 real numbers"),  # OverflowError
     (lambda x: x.__setitem__(3, "abc"), "state must be 10 real numbers"),    # numpy's own message
     (lambda x: x.__setitem__(5, 1e300), "heading psi must be within"),       # accepted, then every step failed
-    (lambda x: x.__setitem__(8, 1.0), "rudder angle delta must be within the rudder limit"),
+    (lambda x: x.__setitem__(8, 2.0), "rudder angle delta must be within"),
 ])
 def test_steered_hold_state_reproducers(api_sims, change, needle):
     """Reproducers: hold_mean_course took a roll rate of 1e300 (NaN at the next step), a heading of 1e300 rad
@@ -113,3 +113,49 @@ def test_a_shaft_speed_without_headway_is_refused_by_name(api_sims):
     steered = api_sims[1]
     with pytest.raises(ValueError, match="shaft speed rpm = 1e-300 gives no headway"):
         fa._construct(steered, rpm=1e-300)
+
+
+# ------------------------------------------------------------------------------------------ FMU
+@pytest.fixture(scope="module")
+def fmu_host(fmu_path, tmp_path_factory):
+    """One instance of the session's FMU (small table) for every FMU case of this file (fmi2Reset between)."""
+    pytest.importorskip("fmpy")
+    from fmpy import extract, read_model_description
+
+    md = read_model_description(fmu_path)
+    host = fa.FmuHost(md, extract(fmu_path, unzipdir=str(tmp_path_factory.mktemp("fuzz_fmu"))))
+    yield host
+    host.close()
+
+
+@pytest.mark.parametrize("steering_mode", [0, 1])
+def test_fuzz_the_fmu_inputs_and_step_sizes(fmu_host, steering_mode):
+    rng = np.random.default_rng(31 + steering_mode)
+    tally = fc.Tally()
+    fmu_host.start({"steering_mode": steering_mode}, fa.GOOD_INPUTS)
+    assert fmu_host.step()[0] == fa.FMI_OK
+    for label, name, value in fa.fmu_input_cases(rng, 40, fmu_host.md):
+        outcome, detail = fa.run_fmu_input(fmu_host, name, value,
+                                           saturated=("rudder_command", "propeller_rpm_command"))
+        tally.add(f"FMU inputs (steering_mode {steering_mode})", label, outcome, detail)
+    for label, dt, offset, h in fa.fmu_step_cases(rng, 8):
+        tally.add("FMU step sizes", label, *fa.run_fmu_step(fmu_host, dt, offset, h, steering_mode))
+    _assert_clean(tally)
+    assert tally.counts[f"FMU inputs (steering_mode {steering_mode})"]["clear"] >= 25
+
+
+def test_fuzz_the_fmu_parameters_and_calling_sequences(fmu_host):
+    rng = np.random.default_rng(37)
+    tally = fc.Tally()
+    for label, name, parameters in fa.fmu_parameter_cases(rng, 16, fmu_host.md):
+        tally.add("FMU parameters", label, *fa.run_fmu_parameters(fmu_host, name, parameters))
+    for calls in fa.fmu_sequence_cases(rng, 16):
+        tally.add("FMU calling sequences", " ".join(calls), *fa.run_fmu_sequence(fmu_host, calls, int(rng.integers(2))))
+    _assert_clean(tally)
+
+
+def test_an_hs_that_underflows_the_spectrum_is_refused_naming_wave_hs(fmu_host):
+    """Reproducer: wave_hs = 1e-300 was refused with 'the spectrum has no energy', naming no input."""
+    fmu_host.start({}, dict(fa.GOOD_INPUTS, wave_hs=1e-300))
+    status, errors = fmu_host.step()
+    assert status == fa.FMI_DISCARD and "wave_hs = 1e-300" in errors[-1] and "hs = 1e-300 m" in errors[-1]

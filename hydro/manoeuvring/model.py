@@ -110,7 +110,7 @@ class ManoeuvringModel:
         # forces that overflow within a step
         root_gL = math.sqrt(self._p["g"] * self.L)
         rate_max = STATE_RATE_LIMIT * math.sqrt(self._p["g"] / self.L)
-        a = self.actuators
+        a = self.actuators   # the actuator states may lie beyond their limits (derivatives are evaluated there)
         for name, k, bad, rule in (
                 ("speed U = |(u, v)|", None, np.hypot(x[..., U_], x[..., V_]) > root_gL,
                  f"<= sqrt(g L) = {root_gL:.4g} m/s (Froude number 1)"),
@@ -118,10 +118,9 @@ class ManoeuvringModel:
                 ("roll rate p", P_, np.abs(x[..., P_]) > rate_max, f"within +-{rate_max:.4g} rad/s"),
                 ("heading psi", PSI, np.abs(x[..., PSI]) > 2000.0 * math.pi, "within +-2000 pi rad (1000 turns)"),
                 ("heel phi", PHI, np.abs(x[..., PHI]) >= 0.5 * math.pi, "within +-pi/2 rad"),
-                ("rudder angle delta", DELTA, np.abs(x[..., DELTA]) > a.rudder_max * (1 + 1e-9),
-                 f"within the rudder limit +-{a.rudder_max:.6g} rad"),
-                ("shaft speed n", N_, x[..., N_] > a.shaft_max_rpm * (1 + 1e-9),
-                 f"<= the shaft-speed limit {a.shaft_max_rpm:g} rpm")):
+                ("rudder angle delta", DELTA, np.abs(x[..., DELTA]) >= 0.5 * math.pi, "within +-pi/2 rad"),
+                ("shaft speed n", N_, x[..., N_] > 10.0 * a.shaft_max_rpm,
+                 f"<= 10 x the shaft-speed limit {a.shaft_max_rpm:g} rpm")):
             if np.any(bad):
                 raise ValueError(f"state {name} must be {rule}")
         return x
