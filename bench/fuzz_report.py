@@ -1,7 +1,7 @@
 """The robustness table of docs/robustness.md: generated bad inputs at each input surface of the library and the CLI
 (tests/fuzz_cases.py, seeded), counted by outcome. Prints a Markdown table and the cases that went wrong.
 
-    PYTHONPATH=$PWD python bench/fuzz_report.py [--cases-per-surface N] [--seed S]
+    PYTHONPATH=$PWD python bench/fuzz_report.py [--cases-per-surface N] [--seed S] [--adapters]
 """
 
 from __future__ import annotations
@@ -23,6 +23,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases-per-surface", type=int, default=100)
     ap.add_argument("--seed", type=int, default=20261216)
+    ap.add_argument("--adapters", action="store_true",
+                    help="also the simulation API and the FMU (builds a small S-175 table and its FMU: ~1-2 min)")
     a = ap.parse_args(argv)
     from hydro.ship import load_ship
     from hydro.ship.shipfile import ShipFileError
@@ -79,12 +81,50 @@ def main(argv=None):
         for argv, needles in _cli_cases(rng, good):
             o, d = fc.run_cli(argv, needles, inputs=[good])
             tally.add("CLI values and sizes", " ".join(argv[-2:]), o, d)
+        if a.adapters:
+            _adapters(rng, n, tally, tmp)
     print(tally.table())
     print(f"\n{sum(sum(c.values()) for c in tally.counts.values())} cases in {time.perf_counter() - t0:.1f} s "
           f"(seed {a.seed})")
     for s, lab, o, d in tally.failures:
         print(f"- {s} | {lab} | {o} | {d}")
     return 1 if tally.failures else 0
+
+
+def _adapters(rng, n, tally, tmp):
+    """The simulation API after its memory fit and the FMU through fmpy (tests/fuzz_adapters.py)."""
+    import fuzz_adapters as fa
+    from conftest import build_small_table
+    from fmpy import extract, read_model_description
+
+    from fmu.build import build_fmu
+    from hydro.coupled import SteeredShipSimulation
+    from hydro.timedomain.simulation import IrregularSeaSpec, ShipSimulation
+
+    table = build_small_table(os.path.join(tmp, "small.npz"), [0.15])
+    sea = IrregularSeaSpec(2.0, 10.0, 270.0, n_frequencies=50)
+    for steered, sim in ((False, ShipSimulation.from_file(table, heading_deg=10.0, beta0_deg=-3.0)),
+                         (True, SteeredShipSimulation.from_file(table))):
+        sim.set_waves(sea, ramp_s=5.0)
+        sim.advance_to(2.0)
+        for label, call, needles in fa.api_cases(rng, n, steered):
+            tally.add(f"simulation API ({type(sim).__name__})", label, *fa.run_api(sim, call, needles))
+    fmu = build_fmu(table, os.path.join(tmp, "ShipMotions.fmu"))
+    md = read_model_description(fmu)
+    host = fa.FmuHost(md, extract(fmu, unzipdir=os.path.join(tmp, "fmu")))
+    for mode in (0, 1):
+        host.start({"steering_mode": mode}, fa.GOOD_INPUTS)
+        host.step()
+        for label, name, value in fa.fmu_input_cases(rng, n, md):
+            tally.add("FMU inputs (both steering modes)", f"mode {mode}: {label}",
+                      *fa.run_fmu_input(host, name, value, saturated=("rudder_command", "propeller_rpm_command")))
+        for label, dt, offset, h in fa.fmu_step_cases(rng, n // 4):
+            tally.add("FMU step sizes", f"mode {mode}: {label}", *fa.run_fmu_step(host, dt, offset, h, mode))
+    for label, name, parameters in fa.fmu_parameter_cases(rng, n // 2, md):
+        tally.add("FMU parameters", label, *fa.run_fmu_parameters(host, name, parameters))
+    for calls in fa.fmu_sequence_cases(rng, n // 2):
+        tally.add("FMU calling sequences", " ".join(calls), *fa.run_fmu_sequence(host, calls, int(rng.integers(2))))
+    host.close()
 
 
 if __name__ == "__main__":

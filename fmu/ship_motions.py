@@ -457,7 +457,10 @@ class ShipMotions(Fmi2Slave):
                     self._table, coefficients=self._steering["coefficients"], dt=dt, heading_deg=heading0,
                     rpm=rpm0, north=north0, east=east0, on_warning=self._library_warning)
         except ValueError as exc:  # hydro.timedomain.InputError, hydro.manoeuvring.CoefficientError
-            raise _Refused(str(exc)) from None
+            text = str(exc)
+            if int(mode) == 1 and "rpm" in text:   # the library's name of the initial shaft speed
+                text = f"shaft_speed0 = {rpm0!r} rpm: {text}"
+            raise _Refused(text) from None
         self._steered = int(mode) == 1
         self._applied = None
         self._applied_spec = None
@@ -524,7 +527,8 @@ class ShipMotions(Fmi2Slave):
         rudder = _finite("rudder_command", self.rudder_command)
         rpm = _finite("propeller_rpm_command", self.propeller_rpm_command if self._rpm_set else self.shaft_speed0)
         if rpm < 0.0:
-            raise _Refused(f"propeller_rpm_command = {rpm!r} rpm must be >= 0 (the manoeuvring model covers ahead "
+            source = "propeller_rpm_command" if self._rpm_set else "propeller_rpm_command (following shaft_speed0)"
+            raise _Refused(f"{source} = {rpm!r} rpm must be >= 0 (the manoeuvring model covers ahead "
                            f"running only; commands above the shaft-speed limit {self._steering['shaft_max_rpm']!r} "
                            f"rpm are saturated)")
         return rudder, rpm

@@ -159,3 +159,15 @@ def test_an_hs_that_underflows_the_spectrum_is_refused_naming_wave_hs(fmu_host):
     fmu_host.start({}, dict(fa.GOOD_INPUTS, wave_hs=1e-300))
     status, errors = fmu_host.step()
     assert status == fa.FMI_DISCARD and "wave_hs = 1e-300" in errors[-1] and "hs = 1e-300 m" in errors[-1]
+
+
+@pytest.mark.parametrize("mode, value, words", [(0, -1e-9, "following shaft_speed0"),
+                                                (1, 1e-300, "shaft_speed0 = 1e-300 rpm: shaft speed rpm")])
+def test_bad_initial_shaft_speeds_are_refused_naming_shaft_speed0(fmu_host, mode, value, words):
+    """Reproducers: shaft_speed0 = -1e-9 (steering_mode 0) was refused as 'propeller_rpm_command', and 1e-300
+    (steering_mode 1) as 'shaft speed rpm ... no headway', neither naming shaft_speed0."""
+    n = len(fmu_host.messages)
+    fmu_host.start({"steering_mode": mode, "shaft_speed0": value}, fa.GOOD_INPUTS)
+    status, _ = fmu_host.step()
+    errors = [m for s, m in fmu_host.messages[n:] if s >= 3]
+    assert status == fa.FMI_DISCARD and any(words in e for e in errors), errors
