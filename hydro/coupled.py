@@ -32,6 +32,7 @@ import numpy as np
 
 from hydro.limits import check_advance_steps
 from hydro.manoeuvring import ManoeuvringModel, load_coefficients, loading_from_ship, seakeeping_inputs
+from hydro.drift import Drift
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
 from hydro.timedomain.model import InputError, ShipMotionModel, check_angle, check_finite
@@ -54,9 +55,9 @@ def speed_weights(speeds, U: float) -> tuple[np.ndarray, bool]:
         w[0] = 1.0
         return w, not math.isclose(U, s[0], rel_tol=1e-9)
     clamped = U < s[0] * (1 - 1e-12) or U > s[-1] * (1 + 1e-12)
-    u = min(max(U, s[0]), s[-1])
-    k = int(np.clip(np.searchsorted(s, u) - 1, 0, s.size - 2))
-    f = (u - s[k]) / (s[k + 1] - s[k])
+    u = min(max(U, float(s[0])), float(s[-1]))
+    k = min(max(int(np.searchsorted(s, u)) - 1, 0), s.size - 2)
+    f = (u - float(s[k])) / float(s[k + 1] - s[k])
     w[k], w[k + 1] = 1.0 - f, f
     return w, clamped
 
@@ -122,6 +123,7 @@ class SteeredShipSimulation:
         self.warnings: list[str] = []
         self._excursion = {"speed": False, "drift": False}
         self.course_log = None  # a list to record the mean course given to the seakeeping models (tests)
+        self._course_cache = None
         self.reset()
 
     @classmethod
@@ -226,7 +228,7 @@ class SteeredShipSimulation:
 
     def _apply_course(self):
         """The mean course of the manoeuvring state to every seakeeping model (clamped for the coefficients)."""
-        sk = seakeeping_inputs(self.state)
+        sk = self._course_inputs()
         w, clamped = speed_weights(self.speeds, sk.U)
         self._warn("speed", clamped, lambda: f"t = {self.t:.2f} s: speed {sk.U:.3f} m/s outside the table's speeds "
                                              f"{self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the wave-frequency "
@@ -239,10 +241,19 @@ class SteeredShipSimulation:
         b = max(-lim, min(lim, b))
         if not sk.U > 0:
             raise InputError(f"t = {self.t:.2f} s: speed {sk.U!r} m/s: the seakeeping model needs a forward speed > 0")
-        self._stack.set_course(sk.psi, self.wave_models[0].model.tables.drift(b), sk.U, v0_tolerance=V0_TOLERANCE)
+        # b lies in the table's drift range (-lim .. lim) by the clamp: Drift(b) is the table's checked drift
+        self._stack.set_course(sk.psi, Drift(b), sk.U, v0_tolerance=V0_TOLERANCE)
         self.weights = w
         if self.course_log is not None:
             self.course_log.append((self.t, sk.U, b, sk.heading_deg))
+
+    def _course_inputs(self):
+        """seakeeping_inputs of the present manoeuvring state (kept for the state object it was computed for: the
+        outputs after a step and the course of the next step read the same)."""
+        cache = self._course_cache
+        if cache is None or cache[0] is not self.state:
+            cache = self._course_cache = (self.state, seakeeping_inputs(self.state))
+        return cache[1]
 
     def _step_manoeuvring(self, h: float):
         if self._held is None:
@@ -317,23 +328,18 @@ class SteeredShipSimulation:
     def wave_frequency(self):
         """Speed-interpolated wave-frequency (sway, heave, roll, pitch, yaw) and their rates, and the wave
         elevation at the origin."""
-        q = self._blend(lambda m: m.state[0:5])
-        qd = self._blend(lambda m: m.state[5:10])
-        return q, qd, self.wave_models[0].model.wave_elevation()
+        s = self._stack.blend(self.weights)
+        return s[0:5], s[5:10], self.wave_models[0].model.wave_elevation()
 
     def _blend(self, part) -> np.ndarray:
         """The speed interpolation of a seakeeping model's quantity: sum over the table speeds of w_k part(model_k)."""
-        out = np.zeros(5)
-        for wk, s in zip(self.weights, self.wave_models):
-            if wk:
-                out += wk * part(s.model)
-        return out
+        return self._stack.blend(self.weights, [part(s.model) for s in self.wave_models])
 
     def outputs(self) -> SteeredOutputs:
         x = self.state
         q, qd, eta = self.wave_frequency()
         psi = x[5]
-        sk = seakeeping_inputs(x)
+        sk = self._course_inputs()
         return SteeredOutputs(
             t=self.t, north=float(x[3] - q[0] * math.sin(psi)), east=float(x[4] + q[0] * math.cos(psi)),
             down=float(q[1]), roll=float(x[7] + q[2]), pitch=float(q[3]), yaw=float(psi + q[4]),

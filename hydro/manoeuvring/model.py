@@ -350,11 +350,17 @@ def drift_angle_beta0(state, x_from_origin: float = 0.0):
     x = np.asarray(state, dtype=float)
     if x.shape[-1:] != (10,):
         raise ValueError(f"state must have 10 components {STATE_NAMES}, got shape {x.shape}")
-    _check_finite("state", x)
-    if np.any(x[..., U_] <= 0.0):
+    if x.ndim == 1:                                   # one state: the checks on Python floats (no array calls)
+        values = x.tolist()
+        if not all(map(math.isfinite, values)):
+            _check_finite("state", x)
+        u, v, r = values[U_], values[V_], values[R_]
+    else:
+        _check_finite("state", x)
+        u, v, r = x[..., U_], x[..., V_], x[..., R_]
+    if np.any(u <= 0.0):
         raise ValueError("state surge velocity u must be > 0 m/s for a drift angle")
-    beta = -(x[..., V_] + x_from_origin * x[..., R_]) / x[..., U_]
-    return float(beta) if beta.ndim == 0 else beta
+    return -(v + x_from_origin * r) / u
 
 
 def seakeeping_inputs(state, x_from_origin: float = 0.0) -> SeakeepingInputs:

@@ -53,7 +53,7 @@ class ModelStack:
             raise ValueError("the models of a stack must have the same time step")
         self.models = list(models)
         self.dt = dt
-        self._system_key = self._sea_key = self._cells = None
+        self._system_key = self._sea_key = self._cells = self._S = None
 
     # ------------------------------------------------------------------ course
     def set_course(self, heading_rad: float, drift: Drift, speed: float, v0_tolerance: float = 0.0):
@@ -136,7 +136,7 @@ class ModelStack:
             X[k, :m.state.size] = m.state
             X[k, n:n + 5] = m._F_prev
         X[:, n + 5:] = F
-        S = np.matmul(W, X[:, :, None])[:, :, 0]
+        S = self._S = np.matmul(W, X[:, :, None])[:, :, 0]
         for k, m in enumerate(ms):
             m.state = S[k, :m.state.size]
             m._F_prev = F[k]
@@ -195,6 +195,16 @@ class ModelStack:
             R[2 * q * n:(2 * q + 1) * n] = B.real
             R[(2 * q + 1) * n:(2 * q + 2) * n] = -B.imag
         return slope, offset, R, np.empty(8 * n)
+
+    def blend(self, weights: np.ndarray, values=None) -> np.ndarray:
+        """sum_k weights_k values_k over the models (the speed interpolation of a steered ship): values a list of
+        one array per model, by default each model's (q, qd), (10,)."""
+        if values is not None:
+            return weights @ np.stack(values)
+        S = self._S
+        if S is None or not all(m.state.base is S for m in self.models):   # a model stepped by itself since
+            S = np.stack([m.state[:10] for m in self.models])
+        return weights @ S[:, :10]
 
     def wave_elevation(self) -> float:
         return self.models[0].wave_elevation()
