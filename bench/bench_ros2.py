@@ -10,12 +10,14 @@
    model's own factor (ShipSimulation.advance_to on the same grid, no ROS) for comparison.
 
 Run: .venv/bin/python bench/bench_ros2.py [--tables out/s175_fn015.npz] [--seconds 20] [--ftrt-duration 600]
+     [--steered-tables out/s175_five_speeds.npz] (also the real-time case with steering:=rudder, turning)
      [--fifo 10] (also the real-time case with the node under SCHED_FIFO: what the timer can do when the other
      processes of a loaded machine cannot preempt it)
 """
 
 import argparse
 import json
+import math
 import os
 import signal
 import subprocess
@@ -30,6 +32,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
 import rclpy
 from nav_msgs.msg import Odometry
+from std_msgs.msg import Float64
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
@@ -44,13 +47,16 @@ def _pct(a):
     return f"p50 {np.percentile(a, 50):.3f}  p99 {np.percentile(a, 99):.3f}  max {a.max():.3f} ms (n = {a.size})"
 
 
-def realtime(tables, seconds, rate=100.0, fifo=0):
+def realtime(tables, seconds, rate=100.0, fifo=0, steered=False):
+    """steered: the node with steering:=rudder (manoeuvring model + seakeeping over the table's speeds), turning
+    on a 10 deg rudder command sent once it publishes."""
     tmp = tempfile.mkdtemp()
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN))
     prefix = ["chrt", "-f", str(fifo)] if fifo else []
+    mode = ["-p", "steering:=rudder"] if steered else ["-p", "drift_deg:=-5.0"]
     args = [*prefix, os.path.join(os.path.dirname(sys.executable), "ship-motion-node"), "--ros-args",
             "-p", f"tables:={tables}", "-p", f"rate_hz:={rate}", "-p", "waves.kind:=jonswap", "-p", "waves.hs:=3.0",
-            "-p", "waves.tp:=10.0", "-p", "waves.direction_deg:=270.0", "-p", "drift_deg:=-5.0",
+            "-p", "waves.tp:=10.0", "-p", "waves.direction_deg:=270.0", *mode,
             "-p", f"mcap_path:={os.path.join(tmp, 'bench.mcap')}"]
     proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ctx = Context()
@@ -64,12 +70,17 @@ def realtime(tables, seconds, rate=100.0, fifo=0):
     ex.add_node(node)
     th = threading.Thread(target=ex.spin, daemon=True)
     th.start()
+    rudder = node.create_publisher(Float64, "/ship_motion/cmd_rudder", 10) if steered else None
     try:
-        t_end = time.monotonic() + 60
+        t_end = time.monotonic() + 300  # the node fits the fluid memory of every table speed first
         while not rx and time.monotonic() < t_end:
             time.sleep(0.05)
         if not rx:
-            raise SystemExit("no odometry received from the node within 60 s")
+            raise SystemExit("no odometry received from the node within 300 s")
+        if rudder is not None:
+            while rudder.get_subscription_count() == 0 and time.monotonic() < t_end:
+                time.sleep(0.05)
+            rudder.publish(Float64(data=math.radians(10.0)))
         time.sleep(1.0)  # settle after discovery
         n0 = len(rx)
         time.sleep(seconds)
@@ -89,6 +100,7 @@ def realtime(tables, seconds, rate=100.0, fifo=0):
     jitter = np.abs(np.diff(recv) * 1e-6 - period_ms)
     latency = (recv - stamps) * 1e-6
     print(f"real time {rate:g} Hz, {seconds:g} s, subscriber in another process"
+          f"{', steering:=rudder (10 deg rudder: turning)' if steered else ', drift -5 deg'}"
           f"{f' (node under chrt -f {fifo})' if fifo else ''}:")
     print(f"  rate by receive times {(len(recv) - 1) / ((recv[-1] - recv[0]) * 1e-9):.3f} Hz, "
           f"stamps {(len(stamps) - 1) / ((stamps[-1] - stamps[0]) * 1e-9):.3f} Hz")
@@ -137,6 +149,9 @@ def main():
                     help="also run the real-time case with the node under SCHED_FIFO priority PRIO (chrt -f; needs "
                          "CAP_SYS_NICE)")
     ap.add_argument("--skip-ftrt", action="store_true")
+    ap.add_argument("--steered-tables", metavar="T.npz",
+                    help="also the real-time case with steering:=rudder on this multi-speed table "
+                         "(e.g. out/s175_five_speeds.npz of the main job)")
     args = ap.parse_args()
     tables = os.path.abspath(args.tables)
     if not os.path.isfile(tables):
@@ -144,6 +159,8 @@ def main():
     realtime(tables, args.seconds)
     if args.fifo:
         realtime(tables, args.seconds, fifo=args.fifo)
+    if args.steered_tables:
+        realtime(os.path.abspath(args.steered_tables), args.seconds, steered=True)
     if not args.skip_ftrt:
         ftrt(tables, args.ftrt_duration)
 
