@@ -330,7 +330,8 @@ def test_imu_specific_force_equals_the_second_difference_of_the_pose_plus_gravit
 def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_speed_path):
     """hydro.timedomain.stack: one step of all table speeds at once is each model's own step (to rounding), through
     a hard turn in a short-crested sea (heading through several cells of the table's chi grid, the drift and the
-    speed changing, the lateral-current correction re-discretised) and a rudder reversal."""
+    speed changing, the lateral-current correction re-discretised), the sea's ramp, a cross-fade to another sea
+    (each model by itself until it ends) and a rudder reversal."""
     from hydro.timedomain.simulation import IrregularSeaSpec
 
     sims = [SteeredShipSimulation.from_file(multi_speed_path, dt=0.1) for _ in range(2)]
@@ -344,6 +345,9 @@ def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_s
         for sim, r in zip(sims, rows):
             if k == 700:
                 sim.set_rudder(math.radians(-35.0))
+            if k == 400:                                          # a cross-fade to another sea (models by themselves)
+                sim.set_waves(IrregularSeaSpec(hs=2.0, tp=8.0, direction_deg=200.0, n_frequencies=20, seed=4),
+                              ramp_s=5.0)
             o = sim.advance_to(0.1 * k)
             r.append([o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.v, o.w, o.p, o.q, o.r, o.wave_elevation,
                       *sim.imu().linear_acceleration])

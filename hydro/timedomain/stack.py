@@ -23,8 +23,10 @@ models is the step of each model (ShipMotionModel._advance, first-order hold), c
 
 The result equals each model's own step to rounding (tests/test_coupled.py). Each step writes back every model's
 state, previous force, phases, time and position, so the models can go on by themselves at any time (ramps and
-cross-fades of the sea state, steps shorter than dt, block runs): `step` returns False, doing nothing, whenever the
-models must step by themselves (a ramp or fade running; a step other than dt).
+cross-fades of the sea state, steps shorter than dt, block runs): `step` returns False, doing nothing, when the
+models are not in step (different times, or a sea state on some only). A ramp of the sea state is stepped together
+(the gains of model 0 at the new time); the caller keeps cross-fades, whose end replaces the components, to the
+models themselves (hydro.coupled).
 """
 
 from __future__ import annotations
@@ -101,13 +103,11 @@ class ModelStack:
 
     # ------------------------------------------------------------------ stepping
     def steppable(self) -> bool:
-        """True when the next step of dt can be taken together: every model at the same time with the same
-        components, and their gains constant (no ramp or fade running at the new time)."""
+        """True when the next step of dt can be taken together: every model at the same time, all in calm water or
+        all with wave components (the same sea state set on each: their gains, ramps included, are model 0's)."""
         m0 = self.models[0]
-        t_new = m0.t + self.dt
-        if m0._sea is not None and not t_new >= m0._sea.steady_after:
-            return False
-        return all(m.t == m0.t and (m._components is None) == (m0._components is None) for m in self.models)
+        calm = m0._components is None
+        return all(m.t == m0.t and (m._components is None) == calm for m in self.models)
 
     def step(self, t_new: float | None = None) -> bool:
         """One step of dt of every model (to t_new, default t + dt); False (nothing done) when they must step by
