@@ -7,8 +7,9 @@ BLAS thread, and results are gathered in submission order, so a batch gives the 
 (tests/test_batch.py checks equality, not closeness). Inputs are checked before anything is submitted.
 
     from hydro.batch import build_tables_distributed, MonteCarloCase, run_batch
+    from hydro.timedomain import IrregularSeaSpec
     tables = build_tables_distributed(ship, [0.15], omega, chi_deg)              # local cluster
-    results = run_batch("s175.npz", [MonteCarloCase(hs=3, tp=10, seed=s) for s in range(100)],
+    results = run_batch("s175.npz", [MonteCarloCase(IrregularSeaSpec(hs=3, tp=10, seed=s)) for s in range(100)],
                         duration=3600.0, address="tcp://scheduler:8786")
 
 Remote workers receive the table file's bytes (not its path), so no shared file system is needed.
@@ -22,8 +23,12 @@ import math
 import os
 import tempfile
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from hydro.timedomain.simulation import IrregularSeaSpec
 
 __all__ = ["MonteCarloCase", "run_case", "run_batch", "build_tables_distributed", "distributed_map", "dask_client"]
 
@@ -109,39 +114,24 @@ def _check_table_inputs(fns, omega, chi_deg):
 # ------------------------------------------------------------------ Monte-Carlo time-domain runs
 @dataclass(frozen=True)
 class MonteCarloCase:
-    """One irregular-sea run: JONSWAP ("jonswap", gamma) or Pierson-Moskowitz ("pm") of significant height hs [m],
-    peak period tp [s], from compass direction direction_deg (waves come from; hydro.timedomain.simulation),
-    cos-2s spreading spreading_s (0: long-crested), seed; the ship's heading_deg and drift angle beta0_deg."""
+    """One irregular-sea run: the sea state (hydro.timedomain.simulation.IrregularSeaSpec: spectrum, hs, tp, the
+    direction the waves come from, spreading, components, seed), the ship's heading_deg and drift angle beta0_deg.
+    The sea state is checked against the table by the simulation's own check (check_wave_spec) before submission."""
 
-    hs: float
-    tp: float
-    direction_deg: float = 0.0
-    seed: int = 1
-    spreading_s: float = 0.0
+    sea: "IrregularSeaSpec"
     heading_deg: float = 0.0
     beta0_deg: float = 0.0
-    spectrum: str = "jonswap"
-    gamma: float = 3.3
-    n_frequencies: int = 100
-    n_directions: int = 15
 
     def check(self, index: int | None = None):
+        from hydro.timedomain.simulation import IrregularSeaSpec
+
         where = "" if index is None else f"case {index}: "
-        for name in ("hs", "tp", "direction_deg", "spreading_s", "heading_deg", "beta0_deg", "gamma"):
+        if not isinstance(self.sea, IrregularSeaSpec):
+            raise ValueError(f"{where}sea must be an IrregularSeaSpec, got {type(self.sea).__name__}")
+        for name in ("heading_deg", "beta0_deg"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
                 raise ValueError(f"{where}{name} must be a finite number, got {v!r}")
-        if self.hs <= 0 or self.tp <= 0:
-            raise ValueError(f"{where}hs and tp must be > 0, got hs = {self.hs!r}, tp = {self.tp!r}")
-        if self.spreading_s < 0:
-            raise ValueError(f"{where}spreading_s must be >= 0, got {self.spreading_s!r}")
-        for name in ("seed", "n_frequencies", "n_directions"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (0 if name == "seed" else 1):
-                raise ValueError(f"{where}{name} must be a {'non-negative' if name == 'seed' else 'positive'} "
-                                 f"integer, got {v!r}")
-        if self.spectrum not in ("jonswap", "pm"):
-            raise ValueError(f"{where}spectrum must be 'jonswap' or 'pm', got {self.spectrum!r}")
 
 
 def _series_statistics(res: dict, skip: int) -> dict:
@@ -162,7 +152,7 @@ def run_case(table, case: MonteCarloCase, duration: float, dt: float = 0.05, ram
     path = _table_path(table)
     sim = ShipSimulation.from_file(path, dt=dt, fn_index=fn_index, heading_deg=case.heading_deg,
                                    beta0_deg=case.beta0_deg)
-    sim.set_waves(_spec(case), ramp_s=ramp_s)
+    sim.set_waves(case.sea, ramp_s=ramp_s)
     skip = int(round(ramp_s / dt))
     n = skip + int(round(duration / dt))
     res = sim.model.run(n)
@@ -170,14 +160,6 @@ def run_case(table, case: MonteCarloCase, duration: float, dt: float = 0.05, ram
     if keep_series:
         out["series"] = res
     return out
-
-
-def _spec(case: MonteCarloCase):
-    from hydro.timedomain.simulation import IrregularSeaSpec
-
-    return IrregularSeaSpec(hs=case.hs, tp=case.tp, direction_deg=case.direction_deg, spectrum=case.spectrum,
-                            gamma=case.gamma, spreading_s=case.spreading_s, n_frequencies=case.n_frequencies,
-                            n_directions=case.n_directions, seed=case.seed)
 
 
 _TABLE_FILES: dict = {}
@@ -232,7 +214,7 @@ def run_batch(table_path: str, cases, duration: float, dt: float = 0.05, ramp_s:
     for i, c in enumerate(cases):  # the table's drift and period ranges, the steepness limit
         try:
             sim.check_drift(c.beta0_deg)
-            sim.check_waves(_spec(c))
+            sim.check_waves(c.sea)
         except InputError as exc:
             raise ValueError(f"case {i}: {exc}") from None
     kw = dict(duration=float(duration), dt=float(dt), ramp_s=float(ramp_s), fn_index=int(fn_index),

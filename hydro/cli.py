@@ -802,6 +802,7 @@ def cmd_batch(args, out=None):
     and of the wave elevation after the ramp. A local cluster unless --scheduler is given; --serial runs here."""
     from hydro.batch import MonteCarloCase, run_batch
     from hydro.constants import MODES
+    from hydro.timedomain.simulation import IrregularSeaSpec
 
     out = out or sys.stdout
     dirs = parse_float_list(args.direction, "--direction")
@@ -811,14 +812,15 @@ def cmd_batch(args, out=None):
         raise CliError("--seeds: non-negative integers expected")
     if args.workers is not None and args.workers < 1:
         raise CliError(f"--workers must be at least 1, got {args.workers}")
-    cases = [MonteCarloCase(hs=args.hs, tp=args.tp, direction_deg=float(d), seed=int(s), spreading_s=args.spreading,
-                            heading_deg=args.heading_deg, beta0_deg=float(b), n_frequencies=args.n_frequencies)
+    cases = [MonteCarloCase(IrregularSeaSpec(hs=args.hs, tp=args.tp, direction_deg=float(d), seed=int(s),
+                                             spreading_s=args.spreading, n_frequencies=args.n_frequencies),
+                            heading_deg=args.heading_deg, beta0_deg=float(b))
              for d in dirs for b in drifts for s in seeds]
     res = run_batch(args.tables, cases, duration=args.duration, dt=args.dt, ramp_s=args.ramp,
                     address=args.scheduler, n_workers=args.workers, serial=args.serial)
     cols = ["direction_deg", "drift_deg", "seed"] + [f"{k}_{m}" for k in ("std", "max") for m in MODES] + [
         "elevation_std", "elevation_max"]
-    rows = [[r["case"]["direction_deg"], r["case"]["beta0_deg"], r["case"]["seed"], *r["std"], *r["max_abs"],
+    rows = [[r["case"]["sea"]["direction_deg"], r["case"]["beta0_deg"], r["case"]["sea"]["seed"], *r["std"], *r["max_abs"],
              r["elevation_std"], r["elevation_max_abs"]] for r in res]
     if args.out:
         atomic_write_csv(args.out, cols, rows)
