@@ -36,7 +36,7 @@ from hydro.drift import Drift
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
 from hydro.timedomain.model import InputError, ShipMotionModel, check_angle, check_finite
-from hydro.timedomain.simulation import ShipSimulation, load_model_data
+from hydro.timedomain.simulation import ShipSimulation, load_model_data_all
 from hydro.timedomain.stack import ModelStack
 
 __all__ = ["SteeredShipSimulation", "SteeredOutputs", "speed_weights", "V0_TOLERANCE"]
@@ -134,9 +134,7 @@ class SteeredShipSimulation:
         container_son_nomoto with the ship's loading). coefficients: a built-in name, a TOML path or a
         ManoeuvringCoefficients; loading: "ship" (mass, GM, kxx, kzz of the table's ship, the hydrodynamic
         derivatives as given) or "source" (the set's own loading)."""
-        data = [load_model_data(path, fn_index=0, r2_target=r2_target)]
-        n = data[0].tables.fn.size
-        data += [load_model_data(path, fn_index=k, r2_target=r2_target) for k in range(1, n)]
+        data = load_model_data_all(path, r2_target=r2_target)  # the speeds' fits in parallel processes
         meta = data[0].tables.metadata["ship"]
         named = meta.get("manoeuvring") or {}
         coefficients = coefficients if coefficients is not None else named.get("coefficients", "container_son_nomoto")

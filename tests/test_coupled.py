@@ -358,3 +358,23 @@ def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_s
     assert np.abs(wave).max(axis=0).min() > 0.0
     scale = np.abs(b).max(axis=0)
     assert np.all(np.abs(a - b).max(axis=0) <= 1e-9 * scale), np.abs(a - b).max(axis=0) / scale
+
+
+def test_the_speeds_memory_fits_in_worker_processes_equal_the_fits_here(multi_speed_path):
+    """load_model_data_all: the fits of the table's speeds computed in two spawned processes are the fits of this
+    process (the same code on the same table: equal to rounding)."""
+    from hydro.timedomain import simulation as S
+
+    here = [S.load_model_data(multi_speed_path, fn_index=k).memory for k in range(3)]
+    saved = dict(S._CACHE)
+    try:
+        S._CACHE.clear()
+        there = [d.memory for d in S.load_model_data_all(multi_speed_path, workers=2)]
+    finally:
+        S._CACHE.clear()
+        S._CACHE.update(saved)
+    for a, b in zip(here, there):
+        assert a is not b and a.n_states == b.n_states > 0
+        for name in ("A_inf", "B_inf", "C_speed", "Ar", "Br", "Cr"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert np.allclose(x, y, rtol=1e-12, atol=1e-12 * np.abs(x).max()), name
