@@ -15,7 +15,9 @@ writing, so in a normal run nothing is clamped.
 
 from __future__ import annotations
 
+import errno
 import os
+import stat
 import time
 from dataclasses import dataclass, field
 
@@ -38,11 +40,26 @@ class McapLog:
 
     def __init__(self, path: str, flush_period: float = 0.5, chunk_size: int = 64 * 1024,
                  compression: str = "zstd", metadata: dict | None = None, overwrite: bool = False):
-        """overwrite False: FileExistsError if path exists (created exclusively, no race)."""
+        """overwrite False: FileExistsError if path exists (created exclusively, no race). Only a regular file is
+        written: a FIFO, a device or a socket is refused (OSError EINVAL) without blocking (opened non-blocking,
+        checked before it is truncated)."""
         d = os.path.dirname(os.path.abspath(path))
-        os.makedirs(d, exist_ok=True)
+        try:
+            os.makedirs(d, exist_ok=True)
+        except FileExistsError:   # a part of the folder path is a file
+            raise NotADirectoryError(errno.ENOTDIR, "a part of its folder path is not a folder", path) from None
         self.path = path
-        self._file = open(path, "wb" if overwrite else "xb")
+        flags = os.O_WRONLY | os.O_CREAT | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0) | (0 if overwrite else os.O_EXCL)
+        fd = os.open(path, flags, 0o666)
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise OSError(errno.EINVAL, "not a regular file (a FIFO, a device or a socket)", path)
+            os.set_blocking(fd, True)
+            os.ftruncate(fd, 0)
+            self._file = os.fdopen(fd, "wb")
+        except BaseException:
+            os.close(fd)
+            raise
         comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=comp)
         self._writer.start(profile="ros2", library="hydro ros2_node")

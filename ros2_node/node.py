@@ -24,6 +24,7 @@ import json
 import math
 import os
 import signal
+import stat
 import sys
 import time
 
@@ -43,6 +44,7 @@ from rcl_interfaces.msg import (
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -78,6 +80,9 @@ EVENTS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
 
 
 TF_TYPE = "tf2_msgs/msg/TFMessage"
+#: real time / use_sim_time: the most model time one timer call catches up [s]; a clock that jumps further (a
+#: /clock restart or jump, a system clock step) re-anchors the grid instead (a 'clock_jump' event)
+MAX_CATCH_UP_S = 10.0
 
 # name, default, run time changeable, range (or None), meaning: the one list the node declares and --help prints
 PARAMETERS = (
@@ -187,6 +192,47 @@ def _bool(desc, read_only=False):
     return ParameterDescriptor(description=desc, type=ParameterType.PARAMETER_BOOL, read_only=read_only)
 
 
+_PARAMETER_TYPE = {bool: Parameter.Type.BOOL, int: Parameter.Type.INTEGER, float: Parameter.Type.DOUBLE,
+                   str: Parameter.Type.STRING}
+
+
+def _short(value, n=80):
+    """A parameter value for a message or a JSON event: numbers, bools and short strings as they are, anything
+    else (arrays, long strings) as a shortened repr."""
+    if isinstance(value, (bool, int, float)) and not (isinstance(value, int) and abs(value) > 2**53):
+        return value
+    r = value if isinstance(value, str) else repr(value)
+    return r if len(r) <= n else r[:n] + "..."
+
+
+def _check_log_path(path: str, tables: str, overwrite: bool):
+    """mcap_path before anything is read or written (stat only, nothing opened: opening a FIFO blocks): never
+    the tables file, a regular file or a new name in a folder; an existing file only with mcap_overwrite."""
+    def refuse(why):
+        raise NodeConfigError(f"mcap_path {path!r} {why}")
+
+    if os.path.abspath(path) == os.path.abspath(tables) or (
+            os.path.exists(path) and os.path.exists(tables) and os.path.samefile(path, tables)):
+        refuse("is the tables file: refusing to overwrite it")
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        refuse(f"cannot be used: {exc.strerror}")
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        refuse("is a folder, not a file")
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        refuse("is not a regular file (a FIFO, a device or a socket): give a file name")
+    if os.path.lexists(path) and not overwrite:
+        refuse("exists: choose another file or set mcap_overwrite:=true")
+    parent = os.path.dirname(os.path.abspath(path))
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if not os.path.isdir(parent):
+        refuse(f"is inside {parent!r}, which is not a folder")
+
+
 def _stamp(ns: int) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
@@ -244,14 +290,14 @@ class ShipMotionNode(Node):
         if not p["tables"]:
             raise NodeConfigError("parameter 'tables' (path of a hydro table file, .npz) is required: "
                                   "--ros-args -p tables:=FILE.npz")
+        for name in ("frame_id", "child_frame_id"):
+            if not p[name].strip():
+                raise NodeConfigError(f"{name} must be a frame name, got {p[name]!r}")
+        if p["frame_id"] == p["child_frame_id"]:
+            raise NodeConfigError(f"frame_id and child_frame_id are both {p['frame_id']!r}: the transform "
+                                  f"between them would be a loop")
         path = p["mcap_path"] or os.path.join("runs", time.strftime("ship_motion_%Y%m%d_%H%M%S.mcap"))
-        if os.path.abspath(path) == os.path.abspath(p["tables"]) or (
-                os.path.exists(path) and os.path.exists(p["tables"]) and os.path.samefile(path, p["tables"])):
-            raise NodeConfigError(f"mcap_path {path!r} is the tables file: refusing to overwrite it")
-        if os.path.isdir(path):
-            raise NodeConfigError(f"mcap_path {path!r} is a folder, not a file")
-        if os.path.lexists(path) and not p["mcap_overwrite"]:
-            raise NodeConfigError(f"mcap_path {path!r} exists: choose another file or set mcap_overwrite:=true")
+        _check_log_path(path, p["tables"], p["mcap_overwrite"])
 
         # ---------------------------------------------------------------- the model
         self.get_logger().info(f"loading {p['tables']} and fitting the fluid memory (the first time for a table "
@@ -269,10 +315,13 @@ class ShipMotionNode(Node):
                 self.sim = ShipSimulation.from_file(p["tables"], dt=p["dt"], heading_deg=p["heading_deg"],
                                                     beta0_deg=p["drift_deg"])
                 n_states = self.sim.memory.n_states
-            self.waves, self.ramp_s = self._wave_spec(p), p["waves.ramp_s"]
-            self.sim.set_waves(self.waves, ramp_s=self.ramp_s)
         except (ValueError, OSError) as exc:   # InputError, TableError and CoefficientError are ValueErrors
             raise NodeConfigError(str(exc)) from None
+        try:
+            self.waves, self.ramp_s = self._wave_spec(p), p["waves.ramp_s"]
+            self.sim.set_waves(self.waves, ramp_s=self.ramp_s)
+        except ValueError as exc:
+            raise NodeConfigError(f"the sea state (waves.*): {exc}") from None
         self.get_logger().info(f"model ready in {time.perf_counter() - t_load:.1f} s ({n_states} memory states)")
         if self.steered:
             self.speed = float(self.sim.outputs().speed)   # the initial straight run's
@@ -300,7 +349,7 @@ class ShipMotionNode(Node):
             raise NodeConfigError(f"mcap_path {path!r} exists: choose another file or set mcap_overwrite:=true"
                                   ) from None
         except OSError as exc:
-            raise NodeConfigError(f"cannot write the MCAP log {path!r}: {exc.strerror}") from None
+            raise NodeConfigError(f"mcap_path: cannot write the MCAP log {path!r}: {exc.strerror or exc}") from None
         self.mcap_path = path
         self.commands_received = collections.Counter()   # actuator commands received (valid or not), per topic
 
@@ -323,6 +372,7 @@ class ShipMotionNode(Node):
                 TwistStamped, "~/cmd_velocity", self._guard(self.on_cmd_velocity), 10, raw=True)}
             self.actuator_pubs = {}
         self.cmd_sub = self.cmd_subs.get("cmd_velocity")   # None with steering:=rudder
+        self.add_pre_set_parameters_callback(self.on_pre_set_parameters)
         self.add_on_set_parameters_callback(self._guard(self.on_set_parameters, rejected=SetParametersResult(
             successful=False, reason="internal error while validating (logged); nothing changed")))
         self._channels = {pub: self.log.channel(pub.topic_name, type_name(pub.msg_type))
@@ -394,6 +444,44 @@ class ShipMotionNode(Node):
         table for every speed)."""
         (self.sim.wave_models[0] if self.steered else self.sim).check_waves(spec)
 
+    def on_pre_set_parameters(self, params):
+        """Before rclpy's own checks (declared name, read-only, type, range), which refuse without calling
+        on_set_parameters: the same checks here, so that such a refusal is logged and announced on ~/events naming
+        the parameter; an unknown name is refused with the close declared one. Returns params unchanged."""
+        unknown, reason = [], None
+        try:
+            spec = {name: (default, runtime, rng) for name, default, runtime, rng, _ in PARAMETERS}
+            for par in params:
+                if par.name == "use_sim_time":
+                    continue
+                if par.name not in spec:
+                    close = difflib.get_close_matches(par.name, self._declared, n=1)
+                    unknown.append(f"{par.name!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+                    continue
+                default, runtime, rng = spec[par.name]
+                want = _PARAMETER_TYPE[type(default)]
+                if reason is None and not runtime:
+                    reason = f"{par.name} is read-only (a start-up parameter)"
+                elif reason is None and par.type_ != want:
+                    reason = (f"{par.name} must be a {want.name.lower()}, got {par.type_.name.lower()} "
+                              f"{_short(par.value)}" + (" (float parameters need a float literal, e.g. 3.0)"
+                                                        if want == Parameter.Type.DOUBLE else ""))
+                elif reason is None and rng is not None and not rng[0] <= par.value <= rng[1]:
+                    reason = f"{par.name} = {_short(par.value)} is outside [{rng[0]:g}, {rng[1]:g}]"
+            if unknown:
+                reason = f"unknown parameter(s) {', '.join(unknown)}: see ship-motion-node --help"
+            if reason is not None:
+                self.get_logger().warning(f"rejected {', '.join(sorted(par.name for par in params))}: {reason}")
+                self._event({"event": "parameters", "accepted": False,
+                             "changes": {par.name: _short(par.value) for par in params}, "reason": reason})
+        except Exception as exc:  # noqa: BLE001 - a report only: rclpy still decides
+            self._failures += 1
+            self.get_logger().error(f"on_pre_set_parameters failed: {type(exc).__name__}: {exc}",
+                                    throttle_duration_sec=1.0)
+        if unknown:   # (rclpy's own refusal of an undeclared name lists no names)
+            raise rclpy.exceptions.ParameterNotDeclaredException(unknown)
+        return list(params)
+
     def on_set_parameters(self, params) -> SetParametersResult:
         """Validate a change (through the model's checks) and queue it for the next tick; reject invalid ones."""
         names = {par.name for par in params}
@@ -417,12 +505,12 @@ class ShipMotionNode(Node):
                     raise InputError(f"heading_deg = {new['heading_deg']} must be finite")
                 pending["heading"] = float(new["heading_deg"])
                 self._pending.pop("yaw_rate", None)   # the heading change replaces a command's turn
-        except InputError as exc:
-            reason = f"rejected {', '.join(sorted(names))}: {exc}"
-            self.get_logger().warning(reason)
+        except InputError as exc:   # the reason names the parameters of the request (the library's, the model's terms)
+            reason = f"{', '.join(sorted(names))}: {exc}"
+            self.get_logger().warning(f"rejected {reason}")
             self._event({"event": "parameters", "accepted": False, "changes": {par.name: par.value for par in params},
-                         "reason": str(exc)})
-            return SetParametersResult(successful=False, reason=str(exc))
+                         "reason": reason})
+            return SetParametersResult(successful=False, reason=reason)
         self._pending.update(pending)
         self._event({"event": "parameters", "accepted": True, "changes": {par.name: par.value for par in params}})
         return SetParametersResult(successful=True)
@@ -442,8 +530,11 @@ class ShipMotionNode(Node):
         try:
             if msg.header.frame_id != self.child_frame_id:
                 raise InputError(f"frame_id {msg.header.frame_id!r} is not the body frame {self.child_frame_id!r}")
-            if not all(math.isfinite(c) for c in (lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)):
-                raise InputError(f"non-finite velocity {(u, v, lin.z, ang.x, ang.y, r)}")
+            bad = [f"{name} = {c}" for name, c in (("linear.x", lin.x), ("linear.y", lin.y), ("linear.z", lin.z),
+                                                   ("angular.x", ang.x), ("angular.y", ang.y), ("angular.z", ang.z))
+                   if not math.isfinite(c)]
+            if bad:
+                raise InputError(f"non-finite velocity component(s) {', '.join(bad)}")
             if abs(r) > self.max_turn_rate:
                 raise InputError(f"turn rate angular.z = {r:.6g} rad/s beyond max_turn_rate_deg_s = "
                                  f"{math.degrees(self.max_turn_rate):g} deg/s")
@@ -538,6 +629,16 @@ class ShipMotionNode(Node):
                 return
             self._start(nominal)
         k = round((nominal - self.start_ns) * self.rate_hz * 1e-9)
+        if self._k >= 0 and (k - self._k > max(1, MAX_CATCH_UP_S * self.rate_hz) or k < self._k - 1):
+            # the clock jumped (forward beyond the catch-up bound, or back by more than a period): the grid
+            # continues from the next tick at this time (its new start announced), the model is not stepped across
+            old = self.start_ns
+            self.start_ns = nominal - round((self._k + 1) * 1e9 / self.rate_hz)
+            self._event({"event": "clock_jump", "k": self._k + 1, "jump_s": (self.start_ns - old) * 1e-9,
+                         "stamp_ns": self._stamp_ns(self._k + 1), "start_stamp_ns": self.start_ns})
+            self.get_logger().warning(f"the clock jumped by {(self.start_ns - old) * 1e-9:.6g} s: the grid "
+                                      f"continues from tick {self._k + 1} at the new time", throttle_duration_sec=1.0)
+            k = self._k + 1
         if self.k_end is not None:
             k = min(k, self.k_end)
         if k <= self._k:

@@ -233,6 +233,9 @@ def load_coefficients(name_or_path: str | os.PathLike = "container_son_nomoto") 
         with resources.as_file(res) as p:
             return _load_file(Path(p), label=name_or_path)
     p = Path(name_or_path)
+    if p.exists() and not p.is_file():   # stat only: a FIFO is never opened (that would block), nor a device
+        raise CoefficientError(f"coefficient file {str(name_or_path)!r} is not a regular file (a folder, a FIFO or "
+                               f"a device)")
     if not p.is_file():
         raise CoefficientError(f"{str(name_or_path)!r} is neither a built-in coefficient set "
                                f"({', '.join(BUILTIN_COEFFICIENTS)}) nor an existing coefficient file")
