@@ -216,7 +216,7 @@ def _check_log_path(path: str, tables: str, overwrite: bool):
         refuse("is the tables file: refusing to overwrite it")
     try:
         st = os.stat(path)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):   # (the folder path: below)
         st = None
     except OSError as exc:
         refuse(f"cannot be used: {exc.strerror}")
@@ -464,10 +464,10 @@ class ShipMotionNode(Node):
                     reason = f"{par.name} is read-only (a start-up parameter)"
                 elif reason is None and par.type_ != want:
                     reason = (f"{par.name} must be a {want.name.lower()}, got {par.type_.name.lower()} "
-                              f"{_short(par.value)}" + (" (float parameters need a float literal, e.g. 3.0)"
+                              f"{_short(par.value)!r}" + (" (float parameters need a float literal, e.g. 3.0)"
                                                         if want == Parameter.Type.DOUBLE else ""))
                 elif reason is None and rng is not None and not rng[0] <= par.value <= rng[1]:
-                    reason = f"{par.name} = {_short(par.value)} is outside [{rng[0]:g}, {rng[1]:g}]"
+                    reason = f"{par.name} = {_short(par.value)!r} is outside [{rng[0]:g}, {rng[1]:g}]"
             if unknown:
                 reason = f"unknown parameter(s) {', '.join(unknown)}: see ship-motion-node --help"
             if reason is not None:

@@ -478,3 +478,98 @@ def run_startup(ctx, tables, tmp, over, needles, protected, seconds=30.0):
         if node is not None:
             node.stop("fuzz done")
             node.destroy_node()
+
+
+# ---------------------------------------------------------------------------------------------- /clock (use_sim_time)
+def clock_cases(rng, n):
+    """n (label, [seconds]): sequences of /clock times after a regular start at 1000 s (jumps forward and back,
+    to the ends of the builtin_interfaces/Time range, repeats)."""
+    targets = [1000.0 + 0.05, 1000.0, 999.0, 0.0, 1e-9, 1005.0, 1010.0, 1030.0, 4600.0, 2.0**31 - 1, 1e9,
+               1000.0 + 1e-9, 1000.05]
+    return [(f"/clock {seq}", seq) for seq in
+            ([float(targets[int(rng.integers(len(targets)))]) for _ in range(int(rng.integers(1, 4)))]
+             for _ in range(n))]
+
+
+class ClockHost(NodeHost):
+    """A node on /clock (use_sim_time, real-time mode): its timer callback called by the case after each /clock
+    message given to rclpy's time source."""
+
+    def __init__(self, ctx, tables, mcap):
+        from rclpy.parameter import Parameter
+
+        from ros2_node.node import ShipMotionNode
+
+        self.node = node = ShipMotionNode(context=ctx, parameter_overrides=[
+            Parameter("tables", value=str(tables)), Parameter("mcap_path", value=str(mcap)),
+            Parameter("mcap_overwrite", value=True), Parameter("rate_hz", value=20.0),
+            Parameter("use_sim_time", value=True)])
+        self.events = []
+        send = node._event
+
+        def record(d):
+            send(d)
+            self.events.append(d)
+
+        node._event = record
+        self.on_timer = node.timer.callback   # the guarded on_timer; the timer itself is never spun: a stand-in
+        node.timer.cancel()                   # whose next call is due now (the call's nominal time = now)
+        node.timer = _DueTimer(node.timer.timer_period_ns)
+        self.t = 1000.0
+        for _ in range(5):
+            self.clock(self.t + 0.05)
+
+    def clock(self, t):
+        from builtin_interfaces.msg import Time
+        from rosgraph_msgs.msg import Clock
+
+        ns = round(t * 1e9)
+        self.node._time_source.clock_callback(Clock(clock=Time(sec=ns // 10**9, nanosec=ns % 10**9)))
+        self.t = t
+        self.on_timer()
+
+
+class _DueTimer:
+    def __init__(self, period_ns):
+        self.timer_period_ns = period_ns
+
+    def time_until_next_call(self):
+        return None
+
+    def cancel(self):
+        pass
+
+
+def run_clock(host, seq, seconds=20.0):
+    """The /clock times one after the other, each followed by the node's timer callback: no hang, no error, the
+    ticks finite; a jump beyond MAX_CATCH_UP_S or back by more than a period re-anchors the grid with a
+    'clock_jump' event (clear), a smaller one is caught up or waited for (accepted). Returns (outcome, detail)."""
+    from ros2_node.node import MAX_CATCH_UP_S
+
+    node = host.node
+    n_ev = len(host.events)
+    jumps = 0
+    try:
+        with time_bound(seconds):
+            for t in seq:
+                model_t = node._k / node.rate_hz
+                stamp = node._stamp_ns(node._k) * 1e-9
+                if t - stamp > MAX_CATCH_UP_S + 1.0 / node.rate_hz or t < stamp - 2.0 / node.rate_hz:
+                    jumps += 1
+                host.clock(t)
+                if node._k / node.rate_hz < model_t:
+                    return "loss", f"the model time went back from {model_t} to {node._k / node.rate_hz}"
+            host.clock(host.t + 0.05)   # and on from there
+    except _Timeout:
+        return "hang", f"over {seconds:g} s (model time {node._k / node.rate_hz} s)"
+    except BaseException as exc:  # noqa: BLE001
+        return "traceback", "".join(traceback.format_exception(exc))
+    new = host.events[n_ev:]
+    if any(e["event"] == "error" for e in new):
+        return "traceback", f"a guard caught: {[e for e in new if e['event'] == 'error']}"
+    if not _finite_outputs(node):
+        return "silent_nan", "non-finite outputs"
+    announced = sum(e["event"] == "clock_jump" for e in new)
+    if announced < jumps:
+        return "unclear", f"{jumps} jumps, {announced} 'clock_jump' events"
+    return ("clear" if jumps else "accepted"), f"{announced} clock_jump events, model time {node._k / node.rate_hz} s"
