@@ -1,7 +1,7 @@
 """The robustness table of docs/robustness.md: generated bad inputs at each input surface of the library and the CLI
 (tests/fuzz_cases.py, seeded), counted by outcome. Prints a Markdown table and the cases that went wrong.
 
-    PYTHONPATH=$PWD python bench/fuzz_report.py [--cases-per-surface N] [--seed S] [--adapters]
+    PYTHONPATH=$PWD python bench/fuzz_report.py [--cases-per-surface N] [--seed S] [--adapters] [--node]
 """
 
 from __future__ import annotations
@@ -25,6 +25,8 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=20261216)
     ap.add_argument("--adapters", action="store_true",
                     help="also the simulation API and the FMU (builds a small S-175 table and its FMU: ~1-2 min)")
+    ap.add_argument("--node", action="store_true",
+                    help="also the ROS 2 node in process (builds a small S-175 table; ROS domain 91: ~1 min)")
     a = ap.parse_args(argv)
     from hydro.ship import load_ship
     from hydro.ship.shipfile import ShipFileError
@@ -83,6 +85,8 @@ def main(argv=None):
             tally.add("CLI values and sizes", " ".join(argv[-2:]), o, d)
         if a.adapters:
             _adapters(rng, n, tally, tmp)
+        if a.node:
+            _node(rng, n, tally, tmp)
     print(tally.table())
     print(f"\n{sum(sum(c.values()) for c in tally.counts.values())} cases in {time.perf_counter() - t0:.1f} s "
           f"(seed {a.seed})")
@@ -125,6 +129,46 @@ def _adapters(rng, n, tally, tmp):
     for calls in fa.fmu_sequence_cases(rng, n // 2):
         tally.add("FMU calling sequences", " ".join(calls), *fa.run_fmu_sequence(host, calls, int(rng.integers(2))))
     host.close()
+
+
+def _node(rng, n, tally, tmp):
+    """The ROS 2 node in process, both steering modes (tests/fuzz_node.py)."""
+    import rclpy
+
+    import fuzz_node as fnode
+    from conftest import build_small_table
+    from ros2_node.node import init_context
+
+    table = os.path.join(tmp, "small.npz")
+    if not os.path.exists(table):
+        build_small_table(table, [0.15])
+    ctx = init_context(91)
+    try:
+        for steered in (False, True):
+            host = fnode.NodeHost(ctx, table, os.path.join(tmp, f"node_{steered}.mcap"), steered=steered)
+            if steered:
+                for label, topic, data, expected in fnode.actuator_cases(rng, n, host.node):
+                    tally.add("ROS node ~/cmd_rudder, ~/cmd_propeller_rpm", label,
+                              *fnode.run_message(host, topic, data, expected))
+            else:
+                for label, data, expected in fnode.cmd_velocity_cases(rng, n, host.node):
+                    tally.add("ROS node ~/cmd_velocity", label,
+                              *fnode.run_message(host, "cmd_velocity", data, expected))
+            for label, params, needles in fnode.runtime_parameter_cases(rng, n // 2, steered):
+                tally.add("ROS node run-time parameters (both modes)", label,
+                          *fnode.run_runtime_parameters(host, params, needles))
+            host.close()
+        start_dir = os.path.join(tmp, "startup")
+        os.makedirs(start_dir)
+        for label, over, needles, protected in fnode.startup_cases(rng, n, start_dir, table):
+            tally.add("ROS node start-up parameters", label,
+                      *fnode.run_startup(ctx, table, start_dir, over, needles, protected))
+        host = fnode.ClockHost(ctx, table, os.path.join(tmp, "node_clock.mcap"))
+        for label, seq in fnode.clock_cases(rng, n // 2):
+            tally.add("ROS node /clock (use_sim_time)", label, *fnode.run_clock(host, seq))
+        host.close()
+    finally:
+        rclpy.shutdown(context=ctx)
 
 
 if __name__ == "__main__":

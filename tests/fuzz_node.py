@@ -423,7 +423,9 @@ def startup_cases(rng, n, tmp, tables):
             over[name] = v
             needles = [name, name.split(".")[-1]]
         label = ", ".join(f"{k}={_label(v)}" for k, v in over.items())
-        cases.append((label, over, needles, [tables, existing]))
+        # an existing log given with mcap_overwrite is replaced, as documented: only the table is protected then
+        overwritten = over.get("mcap_path") == existing and over.get("mcap_overwrite")
+        cases.append((label, over, needles, [tables] if overwritten else [tables, existing]))
     return cases
 
 
