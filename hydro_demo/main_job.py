@@ -161,7 +161,9 @@ def main_job(out_dir: str = "out", panels: int = 40, roll_damping: str = "ikeda"
              "drifting beam sea (ROS 2, faster than real time, MCAP log)")
     from ros2_node.autopilot import run_autopilot_demo
 
-    ap = run_autopilot_demo(ms_path, os.path.join(out_dir, "s175_autopilot_run.mcap"), mcap_overwrite=True)
+    # 600 s at 10 Hz (the autopilot acts at 5 Hz): the course change at 250 s, each held course judged after 150 s
+    ap = run_autopilot_demo(ms_path, os.path.join(out_dir, "s175_autopilot_run.mcap"), duration_s=600.0,
+                            change_at_s=250.0, settle_s=150.0, rate_hz=10.0, mcap_overwrite=True)
     e0, e1, ch, rud = ap["heading_error_before"], ap["heading_error_after"], ap["course_change"], ap["rudder"]
     out.write(f"wrote {ap['mcap_path']} ({ap['ticks']} ticks, {ap['realtime_factor']:.0f}x real time)\n"
               f"  heading error on course {ch['from_deg']:g} deg: mean {e0['mean_deg']:+.2f}, std {e0['std_deg']:.2f}, "
