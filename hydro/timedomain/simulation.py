@@ -130,7 +130,7 @@ def _fit_memory_task(path: str, fn_index: int, r2_target: float) -> MemoryModel:
 def load_model_data_all(path: str, r2_target: float = 0.99999, workers: int | None = None) -> list:
     """load_model_data for every Froude number of a table (a steered ship's speeds): the fits not yet cached are
     computed in up to `workers` processes (default: the machine's cores, at most the number of fits; 1: here),
-    each the same fit as in this process, and cached here."""
+    each the same fit as in this process, and cached here; if worker processes cannot be started, here."""
     from hydro.tables.table import load_tables, read_table_file
 
     blob = read_table_file(path)
@@ -143,12 +143,17 @@ def load_model_data_all(path: str, r2_target: float = 0.99999, workers: int | No
         import multiprocessing
 
         ctx = multiprocessing.get_context("spawn")  # no fork of a process that may run threads (ROS, Dask)
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            fits = list(pool.map(_fit_memory_task, [path] * len(missing), missing, [float(r2_target)] * len(missing)))
-        tables = load_tables(path, data=blob)
-        with _CACHE_LOCK:
-            for k, memory in zip(missing, fits):
-                _CACHE.setdefault((digest, k, float(r2_target)), _ModelData(tables, memory))
+        try:
+            with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+                fits = list(pool.map(_fit_memory_task, [path] * len(missing), missing,
+                                     [float(r2_target)] * len(missing)))
+        except (OSError, RuntimeError, concurrent.futures.process.BrokenProcessPool):
+            fits = None   # no worker processes here (e.g. an embedded interpreter): the fits below, in this process
+        if fits is not None:
+            tables = load_tables(path, data=blob)
+            with _CACHE_LOCK:
+                for k, memory in zip(missing, fits):
+                    _CACHE.setdefault((digest, k, float(r2_target)), _ModelData(tables, memory))
     return [load_model_data(path, fn_index=k, r2_target=r2_target) for k in range(n)]
 
 
