@@ -379,7 +379,7 @@ def cmd_tables(args, out=None):
 def cmd_export(args, out=None):
     """Write a table file in another tool's format: NetCDF (Capytaine's layout), WEC-Sim BEMIO HDF5 or WAMIT .1/.3
     (docs/formats.md)."""
-    from hydro.tables.export import FORMATS, export_tables, output_paths
+    from hydro.tables.export import FORMATS, SPLIT_UNAVAILABLE, export_tables, output_paths
     from hydro.tables import load_tables
 
     out = out or sys.stdout
@@ -392,6 +392,9 @@ def cmd_export(args, out=None):
         if os.path.realpath(path) == os.path.realpath(args.tables):
             raise CliError(f"--out {args.out!r} writes {path!r}, the input --tables: refusing to overwrite an input")
     t = load_tables(args.tables)
+    if args.format in ("netcdf", "bemio") and not t.has_excitation_parts:
+        print(f"hydro: warning: {args.tables}: Froude-Krylov and diffraction parts {SPLIT_UNAVAILABLE}",
+              file=sys.stderr)
     opts = {"ulen": args.ulen} if args.ulen is not None else {}
     for p in export_tables(t, args.out, args.format, drift_deg=args.drift, fn_index=args.fn_index, **opts):
         out.write(f"wrote {p}\n")

@@ -116,11 +116,11 @@ def check_wave_points(sizes: dict) -> int:
 
 def table_bytes(n_fn: int, n_chi: int, n_omega: int, n_beta: int, n_grid: int) -> int:
     """Bytes of the arrays of one table (the layout of hydro.tables.table): real 5x5 blocks A1, B1, A_tau, B_tau,
-    B_visc and omega_e0 per (fn, chi, omega); complex 5-vectors F1, F_tau, xi1, xi_tau; xi per (fn, beta, chi,
+    B_visc and omega_e0 per (fn, chi, omega); complex 5-vectors F1, F1_fk, F_tau, xi1, xi_tau; xi per (fn, beta, chi,
     omega); A_grid, B_grid, Z_current_grid per (fn, grid), the coordinates."""
     pts = n_fn * n_chi * n_omega
     return int(8 * (pts * (5 * 25 + 1) + n_fn * n_grid * 25 * 2 + n_fn * 25)
-               + 16 * (pts * 4 * 5 + n_fn * n_beta * n_chi * n_omega * 5 + n_fn * n_grid * 25)
+               + 16 * (pts * 5 * 5 + n_fn * n_beta * n_chi * n_omega * 5 + n_fn * n_grid * 25)
                + 8 * (2 * n_omega + n_chi + 2 * n_fn + n_beta + n_grid + 50))
 
 

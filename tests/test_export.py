@@ -16,6 +16,7 @@ import pytest
 from hydro.cli import main
 from hydro.tables.export import ExportError, export_tables, to_bemio_h5, to_netcdf, to_wamit
 from hydro.tables import load_tables
+from hydro.tables.table import TableError
 
 xr = pytest.importorskip("xarray")
 h5py = pytest.importorskip("h5py")
@@ -516,3 +517,97 @@ def test_capytaine_writes_the_same_wamit_files_from_the_netcdf_export(zero_speed
         key = min(exc_c, key=lambda k: abs(k[0] - p) + abs(k[1] - b))
         assert abs(key[0] - p) < 1e-5 * p and abs(key[1] - b) < 1e-4
         assert np.allclose(F, exc_c[key], rtol=1e-5, atol=1e-6 * np.abs(exc_c[key]).max())
+
+
+# ------------------------------------------------------------------------- Froude-Krylov / diffraction parts
+
+
+def version_1_table(table, tmp_path):
+    """The table as a format-version-1 file (written before the Froude-Krylov part was stored): no F1_fk."""
+    import json
+
+    d = {k: v for k, v in table.arrays.items() if k != "F1_fk"}
+    meta = dict(table.metadata, format_version=1)
+    d["metadata"] = np.array(json.dumps(meta))
+    p = str(tmp_path / "v1.npz")
+    np.savez(p, **d)
+    return load_tables(p)
+
+
+@pytest.mark.parametrize("drift", [0.0, -10.0])
+def test_netcdf_froude_krylov_and_diffraction_forces(table, tmp_path, drift):
+    """Capytaine's Froude_Krylov_force and diffraction_force: same dims and conjugate phasors as excitation_force,
+    their sum is excitation_force (to rounding); the Froude-Krylov part is the table's F1_fk at any drift angle, the
+    diffraction part F1 - F1_fk + tau F_tau."""
+    a = table.arrays
+    p = str(tmp_path / "parts.nc")
+    to_netcdf(table, p, drift_deg=drift)
+    F_drift = table.coefficients(drift, 0)[2]
+    tau = table.tau(drift, 0)
+    with xr.open_dataset(p) as ds:
+        for name in ("Froude_Krylov_force", "diffraction_force"):
+            assert ds[name].dims == ds["excitation_force"].dims
+        fk, fd, F = (_complex(ds[n]) for n in ("Froude_Krylov_force", "diffraction_force", "excitation_force"))
+        assert close(fk + fd, F, 1e-12)
+        assert np.abs(fd).max() > 1e-2 * np.abs(fk).max()  # two genuinely different parts
+        for w_i, b in enumerate(ds["wave_direction"].values):
+            c = chi_index(a["chi_deg"], math.degrees(b))
+            for i, di in enumerate(DOFS):
+                assert close(fk[:, w_i, i], np.conj(expected_vector(a["F1_fk"][0, c], di)))
+                want = a["F1"][0, c] - a["F1_fk"][0, c] + tau[c][:, None] * a["F_tau"][0, c]
+                assert close(fd[:, w_i, i], np.conj(expected_vector(want, di)), 1e-9)
+                assert close(F[:, w_i, i], np.conj(expected_vector(F_drift[c], di)))
+        assert "Froude-Krylov part" in ds.attrs["excitation_force_parts"]
+
+
+def test_bemio_froude_krylov_and_scattering_groups(h5_path, table):
+    """writeBEMIOH5.m's excitation/froude-krylov and excitation/scattering groups: the layout and the F/(rho g)
+    normalisation of excitation/{re, im, mag, phase}; froude-krylov + scattering = the total to rounding."""
+    a = table.arrays
+    rho, g = table.metadata["ship"]["rho"], table.metadata["ship"]["g"]
+    base = "body1/hydro_coeffs/excitation/"
+    with h5py.File(h5_path, "r") as h:
+        parts = {}
+        for group in ("", "froude-krylov/", "scattering/"):
+            for comp in ("re", "im", "mag", "phase"):
+                assert h[base + group + comp].shape == h[base + "re"].shape, group + comp
+            assert b"normalized by rho*g" in h[base + group + "re"].attrs["description"]
+            re, im = matlab_read(h[base + group + "re"]), matlab_read(h[base + group + "im"])
+            mag, ph = matlab_read(h[base + group + "mag"]), matlab_read(h[base + group + "phase"])
+            assert close(mag * np.exp(1j * ph), re + 1j * im, 1e-12)
+            parts[group] = re + 1j * im
+        assert close(parts["froude-krylov/"] + parts["scattering/"], parts[""], 1e-12)
+        wave_dir = h["simulation_parameters/wave_dir"][:, 0]
+        for h_i, bdeg in enumerate(wave_dir):
+            c = chi_index(a["chi_deg"], bdeg)
+            for i, di in enumerate(DOFS):
+                assert close(parts["froude-krylov/"][i, h_i] * rho * g, expected_vector(a["F1_fk"][0, c], di))
+                assert close(parts["scattering/"][i, h_i] * rho * g,
+                             expected_vector(a["F1"][0, c] - a["F1_fk"][0, c], di), 1e-9)
+
+
+def test_version_1_table_exports_the_total_and_says_the_split_is_unavailable(table, tmp_path, capsys):
+    old = version_1_table(table, tmp_path)
+    assert not old.has_excitation_parts and table.has_excitation_parts
+    with pytest.raises(TableError, match="format version 1.*F1_fk"):
+        old.excitation_parts(0.0)
+    nc, h5 = str(tmp_path / "old.nc"), str(tmp_path / "old.h5")
+    to_netcdf(old, nc)
+    to_bemio_h5(old, h5)
+    with xr.open_dataset(nc) as ds:
+        assert "Froude_Krylov_force" not in ds and "diffraction_force" not in ds
+        w_i = int(np.argmin(np.abs(ds["wave_direction"].values)))  # beta = 0: following seas, chi = 180 deg
+        c = chi_index(old.chi_deg, 0.0)
+        assert close(_complex(ds["excitation_force"])[:, w_i, 2], np.conj(-old.F1[0, c, :, 1]))  # heave: z up
+        assert "format version 1" in ds.attrs["excitation_force_parts"]
+    with h5py.File(h5, "r") as h:
+        assert "body1/hydro_coeffs/excitation/re" in h
+        assert "body1/hydro_coeffs/excitation/froude-krylov" not in h
+        assert "body1/hydro_coeffs/excitation/scattering" not in h
+        assert b"format version 1" in h.attrs["excitation_force_parts"]
+    rc, so, se = run(["export", "--tables", old.path, "--format", "netcdf", "--out", str(tmp_path / "c.nc")],
+                     capsys)
+    assert rc == 0 and "hydro: warning:" in se and "format version 1" in se and "wrote" in so
+    rc, so, se = run(["export", "--tables", table.path, "--format", "netcdf", "--out", str(tmp_path / "d.nc")],
+                     capsys)
+    assert rc == 0 and se == ""

@@ -107,6 +107,7 @@ class DriftMotions:
     A1: np.ndarray
     B1: np.ndarray              # hydrodynamic damping (the motions used B1 + B_visc)
     B_visc: np.ndarray          # viscous (roll) damping at omega_e0, (n, 5, 5)
+    F1_fk: np.ndarray | None = None  # the Froude-Krylov part of F1 (F1 - F1_fk: diffraction); F_tau has none
 
     def tau(self, V0: float) -> np.ndarray:
         return V0 * self.tau_per_v0
@@ -233,6 +234,13 @@ class DriftStripModel:
 
     def excitation(self, omega, chi):
         """(F1, F_tau, omega_e0) per unit wave amplitude, (n, 5)."""
+        F1, _F1_fk, Ft, w = self.excitation_parts(omega, chi)
+        return F1, Ft, w
+
+    def excitation_parts(self, omega, chi):
+        """(F1, F1_fk, F_tau, omega_e0) per unit wave amplitude, (n, 5): the exciting force, its Froude-Krylov part
+        F1_fk = int L_J F_FK dx (the undisturbed-wave pressure; the diffraction part is F1 - F1_fk) and the O(tau)
+        change, which is all diffraction (the Froude-Krylov force does not change with drift at fixed omega_e0)."""
         omega, chi = np.broadcast_arrays(np.atleast_1d(np.asarray(omega, float)), np.atleast_1d(np.asarray(chi, float)))
         omega, chi = omega.ravel(), chi.ravel()
         g = self.db.g
@@ -252,18 +260,21 @@ class DriftStripModel:
         phase = np.exp(1j * nu[:, None] * self.x[None, :] * np.cos(chi)[:, None])[:, :, None]
         fk, fd1, d1, fdt, dt = (a * phase for a in (fk, fd1, d1, fdt, dt))
         F1 = np.zeros((omega.size, 5), complex)
+        Ffk = np.zeros_like(F1)
         Ft = np.zeros_like(F1)
         for J, (i, l0, l1) in enumerate(_FORCE_MAP):
             L = l0 + l1 * self.x[None, :]
+            Ffk[:, J] = np.sum(self.w[None] * L * fk[:, :, i], axis=1)
             F1[:, J] = np.sum(self.w[None] * (L * (fk[:, :, i] + fd1[:, :, i]) + self.U * l1 * d1[:, :, i]), axis=1)
             Ft[:, J] = np.sum(self.w[None] * (L * fdt[:, :, i] + self.U * l1 * dt[:, :, i]), axis=1)
         F1[negative] = np.conj(F1[negative])
+        Ffk[negative] = np.conj(Ffk[negative])
         Ft[negative] = -np.conj(Ft[negative])
-        return F1, Ft, np.where(negative, -w_e0, w_e0)
+        return F1, Ffk, Ft, np.where(negative, -w_e0, w_e0)
 
     # ------------------------------------------------------------------ motions
     def motions(self, omega, chi) -> DriftMotions:
-        F1, Ft, w = self.excitation(omega, chi)
+        F1, F1_fk, Ft, w = self.excitation_parts(omega, chi)
         omega_b, chi_b = np.broadcast_arrays(np.atleast_1d(omega), np.atleast_1d(chi))
         omega_b, chi_b = omega_b.ravel().astype(float), chi_b.ravel().astype(float)
         nu0 = transverse_wave_number(omega_b**2 / self.db.g, chi_b)
@@ -275,4 +286,4 @@ class DriftStripModel:
         rhs = Ft - np.einsum("nij,nj->ni", H_tau, xi1)
         xi_tau = np.linalg.solve(Z1, rhs[:, :, None])[:, :, 0]
         return DriftMotions(omega=omega_b, chi=chi_b, omega_e0=w, tau_per_v0=w / self.db.g, xi1=xi1, xi_tau=xi_tau,
-                            F1=F1, F_tau=Ft, H_tau=H_tau, A1=A1, B1=B1, B_visc=Bv)
+                            F1=F1, F_tau=Ft, H_tau=H_tau, A1=A1, B1=B1, B_visc=Bv, F1_fk=F1_fk)

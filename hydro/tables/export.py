@@ -78,6 +78,8 @@ class ExportData:
     tau: np.ndarray            # tau = V0 omega_e0 / g at the drift angle (n_chi, n_omega)
     A: np.ndarray; B: np.ndarray; A_tau: np.ndarray; B_tau: np.ndarray; B_visc: np.ndarray  # (n_chi, n_omega, 6, 6)
     F: np.ndarray; F_tau: np.ndarray; xi: np.ndarray; xi_tau: np.ndarray                    # (n_chi, n_omega, 6)
+    F_fk: np.ndarray | None    # Froude-Krylov part of F (None: the table stores only the total), (n_chi, n_omega, 6)
+    F_d: np.ndarray | None     # diffraction (scattering) part F - F_fk at the drift angle, (n_chi, n_omega, 6)
     M: np.ndarray; C: np.ndarray; A_inf: np.ndarray                                          # (6, 6)
     omega_grid: np.ndarray                                                                   # radiation grid
     speed: float; fn: float; drift_deg: float; rho: float; g: float; lpp: float
@@ -88,7 +90,9 @@ class ExportData:
 def export_data(tables: DriftTables, *, drift_deg: float = 0.0, fn_index: int = 0) -> ExportData:
     """Coefficients of a table at one Froude number (index) and drift angle beta0 [deg], in the exported frame.
 
-    X(beta0) = X1 + tau X_tau for A, B, F and the motions, tau = -U beta0 omega_e0 / g (hydro.tables); the rigid-body
+    X(beta0) = X1 + tau X_tau for A, B, F and the motions, tau = -U beta0 omega_e0 / g (hydro.tables); F splits into
+    the Froude-Krylov part F1_fk (no drift term) and the diffraction part F1 - F1_fk + tau F_tau where the table
+    carries F1_fk (format version 2; F_fk = F_d = None otherwise); the rigid-body
     surge row and column of the inertia matrix are the ship's mass and m z_G coupling (from the table's own sway-roll
     entry), the surge hydrodynamics are not computed (zero)."""
     a = tables.arrays
@@ -106,6 +110,10 @@ def export_data(tables: DriftTables, *, drift_deg: float = 0.0, fn_index: int = 
     tau = tables.tau(drift_deg, f)
     A, B, F = tables.coefficients(drift_deg, f)
     xi = tables.motions(drift_deg, f)
+    F_fk = F_d = None
+    if tables.has_excitation_parts:
+        fk, fd = tables.excitation_parts(drift_deg, f)
+        F_fk, F_d = _embed_vector(fk), _embed_vector(fd)
     M5 = np.asarray(a["M"], float)
     M = _embed_matrix(M5)
     m = M5[0, 0]
@@ -119,11 +127,24 @@ def export_data(tables: DriftTables, *, drift_deg: float = 0.0, fn_index: int = 
         beta=wave_direction_from_chi(a["chi_deg"]), omega_e0=np.asarray(a["omega_e0"][f], float), tau=tau,
         A=_embed_matrix(A), B=_embed_matrix(B), A_tau=_embed_matrix(a["A_tau"][f]), B_tau=_embed_matrix(a["B_tau"][f]),
         B_visc=_embed_matrix(a["B_visc"][f]), F=_embed_vector(F), F_tau=_embed_vector(a["F_tau"][f]),
-        xi=_embed_vector(xi), xi_tau=_embed_vector(a["xi_tau"][f]), M=M, C=_embed_matrix(np.asarray(a["C"], float)),
+        xi=_embed_vector(xi), xi_tau=_embed_vector(a["xi_tau"][f]), F_fk=F_fk, F_d=F_d, M=M, C=_embed_matrix(np.asarray(a["C"], float)),
         A_inf=_embed_matrix(a["A_inf"][f]), omega_grid=np.asarray(a["omega_grid"], float), speed=float(a["speed"][f]),
         fn=float(a["fn"][f]), drift_deg=drift_deg,
         rho=float(ship["rho"]), g=float(ship["g"]), lpp=float(ship["lpp"]), metadata=tables.metadata,
         source=str(tables.path))
+
+
+#: what the exports say where the table has no Froude-Krylov part (format version 1)
+SPLIT_UNAVAILABLE = ("not written: the table (format version 1) stores only the total exciting force; rebuild it "
+                     "with hydro tables (format version 2) for the Froude-Krylov and diffraction parts")
+
+
+def split_note(d: ExportData) -> str:
+    """The exports' statement about the Froude-Krylov / diffraction split of the exciting force."""
+    if d.F_fk is None:
+        return SPLIT_UNAVAILABLE
+    return ("Froude-Krylov part (undisturbed-wave pressure at the wave frequency, no drift term) + diffraction part "
+            "(F1 - F1_fk + tau F_tau of the table) = the total exciting force")
 
 
 def _conventions(d: ExportData) -> dict:
@@ -143,6 +164,7 @@ def _conventions(d: ExportData) -> dict:
         "drift": "V0 = -U beta0 (lateral velocity to starboard, the paper's sign), tau = V0 omega_e0/g; the "
                  "coefficients are X1 + tau X_tau, the paper's first-order drift expansion",
         "water_depth": "infinite",
+        "excitation_force_parts": split_note(d),
     }
 
 
@@ -232,6 +254,13 @@ def to_dataset(d: ExportData):
         "hydrostatic_stiffness": (("influenced_dof", "radiating_dof"), d.C,
                                   {"long_name": "Hydrostatic and gravitational stiffness"}),
     }
+    if d.F_fk is not None:  # Capytaine's names: excitation_force = Froude_Krylov_force + diffraction_force
+        data["Froude_Krylov_force"] = (("omega", "wave_direction", "influenced_dof"), conj(exc(d.F_fk)),
+                                       {"long_name": "Froude Krylov force per unit wave amplitude", "units": "N/m, N",
+                                        "note": "no drift term: the undisturbed wave does not change with drift"})
+        data["diffraction_force"] = (("omega", "wave_direction", "influenced_dof"), conj(exc(d.F_d)),
+                                     {"long_name": "Diffraction force per unit wave amplitude", "units": "N/m, N",
+                                      "note": "excitation_force - Froude_Krylov_force, at drift_angle"})
     if zero_speed:  # at zero speed Capytaine's radiation results carry no wave direction; the table's are all equal
         for name in ("added_mass_tau", "radiation_damping_tau"):
             data.pop(name)  # tau = 0 at zero speed: nothing to carry
@@ -377,6 +406,15 @@ def to_bemio_h5(tables: DriftTables, path: str, *, drift_deg: float = 0.0, fn_in
             par(c + "excitation/im", Fn.imag, "Imaginary component of excitation force (normalized by rho*g)", "N")
             par(c + "excitation/mag", np.abs(Fn), "Magnitude of excitation force (normalized by rho*g)", "N")
             par(c + "excitation/phase", np.angle(Fn), "Phase angle of excitation force", "rad")
+            if d.F_fk is not None:  # the same layout and normalisation as the total (writeBEMIOH5.m's groups)
+                for group, what, part in (("froude-krylov", "Froude-Krylov", d.F_fk), ("scattering", "scattering",
+                                                                                        d.F_d)):
+                    Pn = np.swapaxes(part, 0, 1).transpose(2, 1, 0) / (rho * g)
+                    e = c + f"excitation/{group}/"
+                    par(e + "re", Pn.real, f"Real component of {what} force (normalized by rho*g)", "N")
+                    par(e + "im", Pn.imag, f"Imaginary component of {what} force (normalized by rho*g)", "N")
+                    par(e + "mag", np.abs(Pn), f"Magnitude of {what} force (normalized by rho*g)", "N")
+                    par(e + "phase", np.angle(Pn), f"Phase angle of {what} force", "rad")
             par(c + "radiation_damping/impulse_response_fun/K", np.moveaxis(K, 0, -1) / rho,
                 "Impulse response function", "")
             par(c + "radiation_damping/impulse_response_fun/t", t, "Time vector for the impulse resonse function",

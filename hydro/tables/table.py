@@ -11,6 +11,9 @@ loading condition, the solver version and settings (JSON in `metadata`), and
     A1, B1 [.., 5, 5]          zero-drift added mass, damping at omega_e0 (modes sway, heave, roll, pitch, yaw)
     A_tau, B_tau [.., 5, 5]    O(tau) hydrodynamic changes: H_hyd,tau = -omega_e0^2 A_tau + i omega_e0 B_tau
     F1, F_tau [.., 5] complex  exciting force per unit wave amplitude and its O(tau) change
+    F1_fk [.., 5] complex      the Froude-Krylov part of F1 (format version 2; version-1 tables have none); the
+                               diffraction part is F1 - F1_fk, and F_tau is all diffraction (the undisturbed wave's
+                               pressure does not change with drift at fixed omega_e0, docs/theory/drift_strip.md)
     xi1, xi_tau [.., 5]        motions per unit wave amplitude; xi = xi1 + tau xi_tau, tau = V0 omega_e0/g,
                                V0 = -U beta0 (eq. 3)
     xi [n_fn, n_beta, n_chi, n_omega, 5]  evaluated at beta0_deg (for convenience)
@@ -38,7 +41,9 @@ from hydro.drift import Drift, DriftRangeError, table_drift_range_deg
 from hydro.tables.validate import TableError, check_tables, parse_table, read_table_file  # noqa: F401
 
 FORMAT = "hydro-drift-tables"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: the format versions this hydro reads: 1 (no F1_fk) and 2 (F1_fk required); it writes FORMAT_VERSION
+READABLE_FORMAT_VERSIONS = (1, 2)
 
 _REQUIRED = {
     "omega": 1, "lambda_over_l": 1, "chi_deg": 1, "fn": 1, "speed": 1, "beta0_deg": 1,
@@ -96,7 +101,7 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
     omega_e0 = np.zeros(shape)
     A1 = np.zeros(shape + (5, 5)); B1 = np.zeros_like(A1); A_tau = np.zeros_like(A1); B_tau = np.zeros_like(A1)
     Bv = np.zeros_like(A1)
-    F1 = np.zeros(shape + (5,), complex); F_tau = np.zeros_like(F1); xi1 = np.zeros_like(F1); xi_tau = np.zeros_like(F1)
+    F1 = np.zeros(shape + (5,), complex); F1_fk = np.zeros_like(F1); F_tau = np.zeros_like(F1); xi1 = np.zeros_like(F1); xi_tau = np.zeros_like(F1)
     A_grid = np.zeros((nf, grid.size, 5, 5)); B_grid = np.zeros_like(A_grid)
     Z_cur = np.zeros((nf, grid.size, 5, 5), complex)
     Bv_grid = np.zeros((nf, grid.size, 5, 5))
@@ -130,6 +135,7 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
         A_tau[f] = At.reshape(nc, no, 5, 5)
         B_tau[f] = Bt.reshape(nc, no, 5, 5)
         F1[f] = r.F1.reshape(nc, no, 5)
+        F1_fk[f] = r.F1_fk.reshape(nc, no, 5)
         F_tau[f] = r.F_tau.reshape(nc, no, 5)
         xi1[f] = r.xi1.reshape(nc, no, 5)
         xi_tau[f] = r.xi_tau.reshape(nc, no, 5)
@@ -146,7 +152,7 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
     meta = _metadata(ship, sk0, roll_damping, grid)
     out = dict(omega=omega, lambda_over_l=2 * math.pi * g / omega**2 / ship.lpp, chi_deg=chi_deg, fn=fns,
                speed=speeds, beta0_deg=beta0_deg, omega_e0=omega_e0, A1=A1, B1=B1,
-               A_tau=A_tau, B_tau=B_tau, F1=F1, F_tau=F_tau, xi1=xi1, xi_tau=xi_tau, xi=xi, M=M, C=C, B_visc=Bv,
+               A_tau=A_tau, B_tau=B_tau, F1=F1, F1_fk=F1_fk, F_tau=F_tau, xi1=xi1, xi_tau=xi_tau, xi=xi, M=M, C=C, B_visc=Bv,
                omega_grid=grid, A_grid=A_grid, B_grid=B_grid, A_inf=A_inf, Z_current_grid=Z_cur, B_visc_grid=Bv_grid,
                metadata=np.array(json.dumps(meta, sort_keys=True)))
     return out
@@ -249,6 +255,25 @@ class DriftTables:
 
     def check_beta(self, beta0_deg):
         self.drift(beta0_deg)
+
+    @property
+    def has_excitation_parts(self) -> bool:
+        """Whether the table carries the Froude-Krylov part F1_fk of F1 (format version 2 and later)."""
+        return "F1_fk" in self.arrays
+
+    def excitation_parts(self, beta0_deg: float, fn_index: int = 0):
+        """(F_FK, F_D) at a drift angle, each (n_chi, n_omega, 5): the Froude-Krylov part F1_fk, which does not
+        change with drift, and the diffraction part F1 - F1_fk + tau F_tau (their sum is `coefficients`' F).
+        TableError for a table without F1_fk (format version 1)."""
+        if not self.has_excitation_parts:
+            raise TableError(f"table file {self.path!r} (format version {self.metadata.get('format_version')!r}) "
+                             "stores only the total exciting force F1, not its Froude-Krylov part F1_fk: rebuild it "
+                             "with hydro tables for the split")
+        self.check_beta(beta0_deg)
+        t = self.tau(beta0_deg, fn_index)[..., None]
+        a = self.arrays
+        fk = a["F1_fk"][fn_index]
+        return fk, a["F1"][fn_index] - fk + t * a["F_tau"][fn_index]
 
     def motions(self, beta0_deg: float, fn_index: int = 0) -> np.ndarray:
         """xi = xi1 + tau xi_tau at any drift angle, (n_chi, n_omega, 5) complex."""

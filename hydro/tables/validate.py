@@ -43,9 +43,11 @@ SHAPES = {
     "B_grid": ("fn", "grid", 5, 5), "A_inf": ("fn", 5, 5), "Z_current_grid": ("fn", "grid", 5, 5),
 }
 #: optional members (tables written before them have none), checked like the others when present
-OPTIONAL_SHAPES = {"B_visc_grid": ("fn", "grid", 5, 5)}
+OPTIONAL_SHAPES = {"B_visc_grid": ("fn", "grid", 5, 5), "F1_fk": ("fn", "chi", "omega", 5)}
+#: members a table must hold from a format version on (older versions may lack them)
+REQUIRED_FROM_VERSION = {"F1_fk": 2}
 ALL_SHAPES = {**SHAPES, **OPTIONAL_SHAPES}
-COMPLEX = {"F1", "F_tau", "xi1", "xi_tau", "xi", "Z_current_grid"}
+COMPLEX = {"F1", "F1_fk", "F_tau", "xi1", "xi_tau", "xi", "Z_current_grid"}
 #: the coordinate each dimension name is read from
 COORDINATES = {"omega": "omega", "chi": "chi_deg", "fn": "fn", "beta": "beta0_deg", "grid": "omega_grid"}
 #: keys of metadata["ship"] the library reads, all positive numbers except the name
@@ -238,13 +240,14 @@ def _metadata(d, path):
         raise _err(path, f"member 'metadata' is not valid JSON ({exc})") from None
     if not isinstance(meta, dict):
         raise _err(path, f"member 'metadata' must be a JSON object, got a JSON {type(meta).__name__}")
-    from hydro.tables.table import FORMAT, FORMAT_VERSION
+    from hydro.tables.table import FORMAT, READABLE_FORMAT_VERSIONS
 
     if meta.get("format") != FORMAT:
         raise _err(path, f"not a {FORMAT} file (metadata 'format' = {meta.get('format')!r})")
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise _err(path, f"format version {meta.get('format_version')!r} is not supported (this hydro reads "
-                         f"version {FORMAT_VERSION})")
+    version = meta.get("format_version")
+    if isinstance(version, bool) or version not in READABLE_FORMAT_VERSIONS:
+        raise _err(path, f"format version {version!r} is not supported (this hydro reads versions "
+                         f"{', '.join(map(str, READABLE_FORMAT_VERSIONS))})")
     ship = meta.get("ship")
     if not isinstance(ship, dict):
         raise _err(path, "metadata 'ship' is missing or not a JSON object (it holds the ship's name, lpp, beam, "
@@ -271,6 +274,11 @@ def check_tables(d: dict, path: str = "<tables>") -> dict:
     if missing:
         raise _err(path, f"missing arrays {missing}")
     meta = _metadata(d, path)
+    missing = [k for k, v in REQUIRED_FROM_VERSION.items() if meta["format_version"] >= v and k not in d]
+    if missing:
+        raise _err(path, f"missing arrays {missing} (required from format version "
+                         f"{min(REQUIRED_FROM_VERSION[k] for k in missing)}; this file has version "
+                         f"{meta['format_version']})")
     arrs = {}
     dims = {}
     for dim, coord in COORDINATES.items():
