@@ -127,7 +127,8 @@ def export_data(tables: DriftTables, *, drift_deg: float = 0.0, fn_index: int = 
         beta=wave_direction_from_chi(a["chi_deg"]), omega_e0=np.asarray(a["omega_e0"][f], float), tau=tau,
         A=_embed_matrix(A), B=_embed_matrix(B), A_tau=_embed_matrix(a["A_tau"][f]), B_tau=_embed_matrix(a["B_tau"][f]),
         B_visc=_embed_matrix(a["B_visc"][f]), F=_embed_vector(F), F_tau=_embed_vector(a["F_tau"][f]),
-        xi=_embed_vector(xi), xi_tau=_embed_vector(a["xi_tau"][f]), F_fk=F_fk, F_d=F_d, M=M, C=_embed_matrix(np.asarray(a["C"], float)),
+        xi=_embed_vector(xi), xi_tau=_embed_vector(a["xi_tau"][f]), F_fk=F_fk, F_d=F_d, M=M,
+        C=_embed_matrix(np.asarray(a["C"], float)),
         A_inf=_embed_matrix(a["A_inf"][f]), omega_grid=np.asarray(a["omega_grid"], float), speed=float(a["speed"][f]),
         fn=float(a["fn"][f]), drift_deg=drift_deg,
         rho=float(ship["rho"]), g=float(ship["g"]), lpp=float(ship["lpp"]), metadata=tables.metadata,
@@ -291,7 +292,8 @@ def separate_complex_values(ds):
 
 
 def to_netcdf(tables: DriftTables, path: str, *, drift_deg: float = 0.0, fn_index: int = 0) -> None:
-    """NetCDF-4 file (h5netcdf engine) in Capytaine's xarray convention."""
+    """NetCDF-4 file (h5netcdf engine) in Capytaine's xarray convention (with Froude_Krylov_force and
+    diffraction_force where the table carries F1_fk)."""
     d = export_data(tables, drift_deg=drift_deg, fn_index=fn_index)
     ds = separate_complex_values(to_dataset(d))
     _atomic(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
@@ -340,7 +342,9 @@ def to_bemio_h5(tables: DriftTables, path: str, *, drift_deg: float = 0.0, fn_in
     as stored by MATLAB (an array of MATLAB size (a, b) is an HDF5 dataset of shape (b, a)). The infinite-frequency
     added mass and the radiation impulse response are those of the project's memory model (`radiation_memory`),
     so that WEC-Sim's convolution integral is consistent with them; the speed terms WEC-Sim has no place for are
-    stored in extra datasets: B_inf as radiation_damping/inf_freq, D as added_mass/speed_term."""
+    stored in extra datasets: B_inf as radiation_damping/inf_freq, D as added_mass/speed_term. The exciting force's
+    Froude-Krylov and scattering parts go to excitation/froude-krylov and excitation/scattering (writeBEMIOH5.m's
+    groups, normalised like the total) where the table carries F1_fk."""
     import h5py
 
     d = export_data(tables, drift_deg=drift_deg, fn_index=fn_index)

@@ -101,7 +101,8 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
     omega_e0 = np.zeros(shape)
     A1 = np.zeros(shape + (5, 5)); B1 = np.zeros_like(A1); A_tau = np.zeros_like(A1); B_tau = np.zeros_like(A1)
     Bv = np.zeros_like(A1)
-    F1 = np.zeros(shape + (5,), complex); F1_fk = np.zeros_like(F1); F_tau = np.zeros_like(F1); xi1 = np.zeros_like(F1); xi_tau = np.zeros_like(F1)
+    F1 = np.zeros(shape + (5,), complex); F_tau = np.zeros_like(F1); xi1 = np.zeros_like(F1); xi_tau = np.zeros_like(F1)
+    F1_fk = np.zeros_like(F1)
     A_grid = np.zeros((nf, grid.size, 5, 5)); B_grid = np.zeros_like(A_grid)
     Z_cur = np.zeros((nf, grid.size, 5, 5), complex)
     Bv_grid = np.zeros((nf, grid.size, 5, 5))
@@ -152,7 +153,8 @@ def build_tables(ship, fns, omega, chi_deg, beta0_deg=(5.0, 0.0, -5.0, -10.0), r
     meta = _metadata(ship, sk0, roll_damping, grid)
     out = dict(omega=omega, lambda_over_l=2 * math.pi * g / omega**2 / ship.lpp, chi_deg=chi_deg, fn=fns,
                speed=speeds, beta0_deg=beta0_deg, omega_e0=omega_e0, A1=A1, B1=B1,
-               A_tau=A_tau, B_tau=B_tau, F1=F1, F1_fk=F1_fk, F_tau=F_tau, xi1=xi1, xi_tau=xi_tau, xi=xi, M=M, C=C, B_visc=Bv,
+               A_tau=A_tau, B_tau=B_tau, F1=F1, F1_fk=F1_fk, F_tau=F_tau, xi1=xi1, xi_tau=xi_tau, xi=xi, M=M, C=C,
+               B_visc=Bv,
                omega_grid=grid, A_grid=A_grid, B_grid=B_grid, A_inf=A_inf, Z_current_grid=Z_cur, B_visc_grid=Bv_grid,
                metadata=np.array(json.dumps(meta, sort_keys=True)))
     return out
