@@ -42,6 +42,8 @@ __all__ = [
     "wave_influence",
     "NodeValues",
     "node_values",
+    "node_offsets",
+    "node_values_from_offsets",
     "wave_influence_from_nodes",
     "drift_influence_from_nodes",
     "green_wave_at_nodes",
@@ -232,10 +234,12 @@ class NodeValues:
     """Wave-term quantities at every (field point, panel node) pair; the only place where E1 is evaluated.
 
     Z = K[(z + zeta) + j(eta - y)] (the analytic representation, j = numpy's imaginary unit in the spatial sense),
-    S = S(Z), logZ = ln Z, emZ = e^{-Z}; all (n_field, n_nodes) complex.
+    S = S(Z), logZ = ln Z, emZ = e^{-Z}; all (n_field, n_nodes) complex, or (n_freq, n_field, n_nodes) for a stack
+    of frequencies (then K is an (n_freq, 1, 1) array). The functions of this module that take NodeValues work on
+    either form: they act on the last two axes.
     """
 
-    K: float
+    K: float | np.ndarray
     Z: np.ndarray
     S: np.ndarray
     logZ: np.ndarray
@@ -246,21 +250,35 @@ class NodeValues:
 
         Mirroring P and the node order together conjugates Z (S(conj Z) = conj S(Z)): no new E1 evaluations.
         """
-        c = lambda a: np.conj(a[:, ::-1])
+        c = lambda a: np.conj(a[..., ::-1])
         return NodeValues(self.K, c(self.Z), c(self.S), c(self.logZ), c(self.emZ))
 
     def stack(self, other: "NodeValues") -> "NodeValues":
-        return NodeValues(self.K, *(np.vstack([getattr(self, f), getattr(other, f)]) for f in ("Z", "S", "logZ", "emZ")))
+        """Field rows of self followed by those of other."""
+        return NodeValues(self.K, *(np.concatenate([getattr(self, f), getattr(other, f)], axis=-2)
+                                    for f in ("Z", "S", "logZ", "emZ")))
 
 
-def node_values(py, pz, panels, K) -> NodeValues:
+def node_offsets(py, pz, panels) -> np.ndarray:
+    """Z / K = (z + zeta) + j(eta - y) for every (field point, node) pair, (n_field, n_nodes) complex: the
+    frequency-independent factor of the node values."""
     py = np.asarray(py, float)
     pz = np.asarray(pz, float)
-    Zn = K * ((pz[:, None] + panels.z[None, :]) + 1j * (panels.y[None, :] - py[:, None]))
+    return (pz[:, None] + panels.z[None, :]) + 1j * (panels.y[None, :] - py[:, None])
+
+
+def node_values_from_offsets(offsets: np.ndarray, K) -> NodeValues:
+    """Node values at wave number K from ``node_offsets``: K a number, or an (n_freq, 1, 1) array of wave numbers
+    for a stack of frequencies ((n_freq, n_field, n_nodes) arrays, one E1 evaluation for all)."""
+    Zn = K * offsets
     S = wave_function_S(Zn)
     with np.errstate(divide="ignore", invalid="ignore"):
         logZ = np.log(Zn)
-    return NodeValues(float(K), Zn, S, logZ, np.exp(-Zn))
+    return NodeValues(K if isinstance(K, np.ndarray) else float(K), Zn, S, logZ, np.exp(-Zn))
+
+
+def node_values(py, pz, panels, K) -> NodeValues:
+    return node_values_from_offsets(node_offsets(py, pz, panels), K)
 
 
 def _e_minus_itheta(panels):
@@ -273,11 +291,11 @@ def wave_influence_from_nodes(nv: NodeValues, panels):
     K = nv.K
     e_mith = _e_minus_itheta(panels)[None, :]
     H1 = (nv.S + nv.logZ) / np.pi
-    dH1 = H1[:, 1:] - H1[:, :-1]
-    dH2 = -(nv.emZ[:, 1:] - nv.emZ[:, :-1])
+    dH1 = H1[..., 1:] - H1[..., :-1]
+    dH2 = -(nv.emZ[..., 1:] - nv.emZ[..., :-1])
     G_wave = ((e_mith * dH1).real + 1j * (e_mith * dH2).real) / K
-    dS = nv.S[:, 1:] - nv.S[:, :-1]
-    dE = nv.emZ[:, 1:] - nv.emZ[:, :-1]
+    dS = nv.S[..., 1:] - nv.S[..., :-1]
+    dE = nv.emZ[..., 1:] - nv.emZ[..., :-1]
     D_wave = dS.imag / np.pi - 1j * dE.imag
     return G_wave, D_wave
 
@@ -320,7 +338,7 @@ def drift_influence_from_nodes(nv: NodeValues, panels):
     k2p = (Z - 1.0) * emZ
     K1 = -((Z + 1.0) * S + logZ) / np.pi
     K2 = (Z + 1.0) * emZ
-    d = lambda a: a[:, 1:] - a[:, :-1]
+    d = lambda a: a[..., 1:] - a[..., :-1]
     e = _e_minus_itheta(panels)[None, :]
     dk1, dk2, dk1p, dk2p, dK1, dK2 = d(k1), d(k2), d(k1p), d(k2p), d(K1), d(K2)
     Gs0 = (-2.0 * (e * 1j * dk2).real + 2j * (e * 1j * dk1).real) / K
@@ -332,8 +350,8 @@ def drift_influence_from_nodes(nv: NodeValues, panels):
 
 def green_wave_at_nodes(nv: NodeValues, nodes) -> np.ndarray:
     """G(P; Q) for Q at the given node indices on the free surface (zeta = 0, where ln(r/r1) = 0)."""
-    S = nv.S[:, nodes]
-    return -S.real / np.pi + 1j * nv.emZ[:, nodes].real
+    S = nv.S[..., nodes]
+    return -S.real / np.pi + 1j * nv.emZ[..., nodes].real
 
 
 def panel_influence(py, pz, panels, K, on_panel=None):

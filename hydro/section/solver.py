@@ -159,6 +159,7 @@ class SectionSolver:
             self._n_body_rows = n
         # the Rankine part does not depend on frequency: computed once
         self._G_rank, self._D_rank = rankine_influence(self._field_y, self._field_z, panels, self._on_panel)
+        self._stack_geometry = None  # frequency-independent arrays of solve_frequencies (hydro.section.stacked)
 
     # ------------------------------------------------------------------ linear system
     def _node_values(self, K: float) -> NodeValues:
@@ -192,19 +193,9 @@ class SectionSolver:
         (nu, nu0) pairs: wave number of the incident wave [1/m] and its transverse wave number [1/m].
         drift: also solve the O(tau) lateral-drift problem (paper eqs. 16-17, 26; ``SectionResult.drift``).
         """
-        if not (np.isfinite(omega) and omega > 0):
-            raise ValueError(f"omega must be a positive finite frequency [rad/s], got {omega}")
+        _check_omega(omega)
         K = omega**2 / self.g
-        if waves is None:
-            waves_arr = np.zeros((0, 2))
-        elif isinstance(waves, str):
-            if waves != "beam":
-                raise ValueError(f"waves must be None, 'beam' or (n, 2) pairs (nu, nu0), got {waves!r}")
-            waves_arr = np.array([[K, K]])
-        else:
-            waves_arr = np.atleast_2d(np.asarray(waves, float))
-            if waves_arr.shape[1] != 2 or not np.all(np.isfinite(waves_arr)) or np.any(waves_arr[:, 0] <= 0):
-                raise ValueError("waves must be (n, 2) pairs (nu, nu0) of finite numbers with nu > 0")
+        waves_arr = _waves_array(waves, K)
         # right-hand sides: radiation (normal velocity n_j) and diffraction (-dphi_I/dn, panel averages)
         phi_i, dn_i = self._incident(waves_arr)
         dn_panel = np.sum(dn_i * self._gw[None], axis=2)  # (n_waves, n_panels): int dphi_I/dn ds per panel
@@ -241,6 +232,39 @@ class SectionSolver:
             diffraction_potential=phi_d, residual=float(body_res),
         )
 
+    # ------------------------------------------------------------------ many frequencies at once
+    #: (starboard) field rows x nodes x frequencies per block of solve_frequencies: blocks of this size keep the
+    #: stacked arrays in the cache (bench/bench_section_stack.py measures the choice)
+    STACK_ELEMENTS = 20_000
+
+    def solve_frequencies(self, omegas, waves=None, drift: bool = False) -> list[SectionResult]:
+        """``solve`` at every frequency of ``omegas``: the same equations, with the frequencies stacked into arrays
+        (n_freq, ...) instead of a loop (hydro.section.stacked). The results agree with ``solve`` to rounding
+        (tests/test_section_stack.py compares the two on random sections and frequencies).
+
+        waves: None (no diffraction), or a sequence of one entry per frequency, each as ``solve``'s ``waves``
+        (None, "beam" or (n_waves, 2) pairs (nu, nu0)); the number of waves may differ between frequencies.
+        """
+        from hydro.section.stacked import solve_stack
+
+        omegas = np.atleast_1d(np.asarray(omegas, float))
+        if omegas.ndim != 1:
+            raise ValueError("omegas must be a 1-D sequence of frequencies [rad/s]")
+        for w in omegas:
+            _check_omega(w)
+        if waves is None:
+            waves = [None] * omegas.size
+        elif isinstance(waves, str) or len(waves) != omegas.size:
+            raise ValueError(f"waves must be a sequence of one entry per frequency ({omegas.size} frequencies)")
+        wave_sets = [_waves_array(wv, w**2 / self.g) for wv, w in zip(waves, omegas)]
+        rows = self._n_half_rows if self.symmetric else self._field_y.size
+        block = max(1, self.STACK_ELEMENTS // (rows * (self.panels.n + 1)))
+        out: list[SectionResult] = []
+        for start in range(0, omegas.size, block):
+            sl = slice(start, start + block)
+            out.extend(solve_stack(self, omegas[sl], wave_sets[sl], drift))
+        return out
+
     def infinite_frequency_added_mass(self) -> np.ndarray:
         """(3, 3) added mass at omega -> inf, where the free-surface condition becomes phi = 0 on z = 0.
 
@@ -270,6 +294,26 @@ class SectionSolver:
             dEi = np.sum(dE * gw, axis=1)
             out[s] = 1j * (vn.T @ Ei - phi.T @ dEi)
         return out
+
+
+def _check_omega(omega) -> None:
+    if not (np.isfinite(omega) and omega > 0):
+        raise ValueError(f"omega must be a positive finite frequency [rad/s], got {omega}")
+
+
+def _waves_array(waves, K: float) -> np.ndarray:
+    """The (n_waves, 2) array of (nu, nu0) pairs of ``SectionSolver.solve``'s ``waves`` argument, checked."""
+    if waves is None:
+        return np.zeros((0, 2))
+    if isinstance(waves, str):
+        if waves != "beam":
+            raise ValueError(f"waves must be None, 'beam' or (n, 2) pairs (nu, nu0), got {waves!r}")
+        return np.array([[K, K]])
+    waves_arr = np.atleast_2d(np.asarray(waves, float))
+    if (waves_arr.ndim != 2 or waves_arr.shape[1] != 2 or not np.all(np.isfinite(waves_arr))
+            or np.any(waves_arr[:, 0] <= 0)):
+        raise ValueError("waves must be (n, 2) pairs (nu, nu0) of finite numbers with nu > 0")
+    return waves_arr
 
 
 class _LeastSquares:

@@ -102,30 +102,32 @@ def solve_section_with_scattering(args):
     sc = SectionSolver(contour, n_panels=drift_coarse_panels(n_panels), rho=rho, g=g,
                        roll_centre_z=roll_centre_z) if drift and extrapolate else None
     nw = len(omegas)
-    a = np.zeros((nw, 3, 3))
-    b = np.zeros((nw, 3, 3))
-    phi = np.zeros((nw, s.panels.n, 3), complex)
-    dr = np.zeros((nw, 3, 3, 3), complex) if drift else None
+    wave_sets = [waves_per_k.get(k) for k in range(nw)]
+    wave_sets = [w if w is not None and len(w) else None for w in wave_sets]
+    # all grid frequencies of the section at once (SectionSolver.solve_frequencies: the same equations as solve)
+    fine = s.solve_frequencies(omegas, waves=wave_sets, drift=drift)
+    a = np.stack([r.added_mass for r in fine])
+    b = np.stack([r.damping for r in fine])
+    phi = np.stack([r.radiation_potential for r in fine])
+    dr = None
     scat = {}
-    for k, w in enumerate(omegas):
-        waves = waves_per_k.get(k)
-        waves = waves if waves is not None and len(waves) else None
-        r = s.solve(w, waves=waves, drift=drift)
-        a[k], b[k], phi[k] = r.added_mass, r.damping, r.radiation_potential
-        if drift:
-            dr[k, 0], dr[k, 1], dr[k, 2] = (r.drift.radiation_tau0, r.drift.radiation_potential_tau0,
-                                            r.drift.radiation_tau1)
-            parts = scattering_parts(r, w) if waves is not None else None
-            if sc is not None:
-                rc = sc.solve(w, waves=waves, drift=True)
-                coarse = np.stack([rc.drift.radiation_tau0, rc.drift.radiation_potential_tau0, rc.drift.radiation_tau1])
-                dr[k] = richardson(dr[k], coarse, s.panels.n, sc.panels.n)
-                if parts is not None:
-                    cp = scattering_parts(rc, w)
-                    parts = parts[:3] + (richardson(parts[3], cp[3], s.panels.n, sc.panels.n),
-                                         richardson(parts[4], cp[4], s.panels.n, sc.panels.n))
-            if parts is not None:
-                scat[k] = (np.asarray(waves), parts)
+    if drift:
+        dr = np.stack([np.stack([r.drift.radiation_tau0, r.drift.radiation_potential_tau0, r.drift.radiation_tau1])
+                       for r in fine])
+        parts = [scattering_parts(r, w) if wv is not None else None for r, w, wv in zip(fine, omegas, wave_sets)]
+        if sc is not None:
+            coarse = sc.solve_frequencies(omegas, waves=wave_sets, drift=True)
+            dr_c = np.stack([np.stack([rc.drift.radiation_tau0, rc.drift.radiation_potential_tau0,
+                                       rc.drift.radiation_tau1]) for rc in coarse])
+            dr = richardson(dr, dr_c, s.panels.n, sc.panels.n)
+            for k, rc in enumerate(coarse):
+                if parts[k] is not None:
+                    cp = scattering_parts(rc, omegas[k])
+                    parts[k] = parts[k][:3] + (richardson(parts[k][3], cp[3], s.panels.n, sc.panels.n),
+                                               richardson(parts[k][4], cp[4], s.panels.n, sc.panels.n))
+        for k, p in enumerate(parts):
+            if p is not None:
+                scat[k] = (np.asarray(wave_sets[k]), p)
     a_inf = s.infinite_frequency_added_mass()
     return (a, b, phi, a_inf, s.panels, dr), scat
 

@@ -184,21 +184,18 @@ def _solve_section(args):
     if extrapolate:
         n_c = drift_coarse_panels(n_panels)
         sc = SectionSolver(contour, n_panels=n_c, rho=rho, g=g, roll_centre_z=roll_centre_z)
-    nw = len(omegas)
-    a = np.zeros((nw, 3, 3))
-    b = np.zeros((nw, 3, 3))
-    phi = np.zeros((nw, s.panels.n, 3), complex)
-    dr = np.zeros((nw, 3, 3, 3), complex) if drift else None  # c_tau0 (force), c_tau0 (potential), c_tau1
-    for k, w in enumerate(omegas):
-        r = s.solve(w, drift=drift)
-        a[k], b[k], phi[k] = r.added_mass, r.damping, r.radiation_potential
-        if drift:
-            dr[k, 0], dr[k, 1], dr[k, 2] = (r.drift.radiation_tau0, r.drift.radiation_potential_tau0,
-                                            r.drift.radiation_tau1)
-            if sc is not None:  # the O(tau) parts converge like n^-2: Richardson from n and n/1.5 panels
-                rc = sc.solve(w, drift=True).drift
-                coarse = np.stack([rc.radiation_tau0, rc.radiation_potential_tau0, rc.radiation_tau1])
-                dr[k] = richardson(dr[k], coarse, s.panels.n, sc.panels.n)
+    # all grid frequencies of the section at once (SectionSolver.solve_frequencies: the same equations as solve)
+    fine = s.solve_frequencies(omegas, drift=drift)
+    a = np.stack([r.added_mass for r in fine])
+    b = np.stack([r.damping for r in fine])
+    phi = np.stack([r.radiation_potential for r in fine])
+    dr = None
+    if drift:  # c_tau0 (force), c_tau0 (potential), c_tau1
+        drift_parts = lambda results: np.stack([np.stack([r.drift.radiation_tau0, r.drift.radiation_potential_tau0,
+                                                          r.drift.radiation_tau1]) for r in results])
+        dr = drift_parts(fine)
+        if sc is not None:  # the O(tau) parts converge like n^-2: Richardson from n and n/1.5 panels
+            dr = richardson(dr, drift_parts(sc.solve_frequencies(omegas, drift=True)), s.panels.n, sc.panels.n)
     a_inf = s.infinite_frequency_added_mass()
     return a, b, phi, a_inf, s.panels, dr
 

@@ -1,0 +1,268 @@
+"""One section at many frequencies at once: the engine of ``SectionSolver.solve_frequencies``.
+
+The equations are those of ``SectionSolver.solve`` (radiation, diffraction, far field) and of
+``hydro.section.drift_problem.solve_drift`` (the O(tau) problem), term by term; what changes is how the work is laid
+out (docs/theory/section_solver.md, "Many frequencies at once"):
+
+* every frequency-dependent array carries a leading frequency axis (n_freq, ...), so E1, the influence matrices,
+  the least-squares factorisations (numpy's stacked QR) and the products are one call per block of frequencies
+  instead of one per frequency;
+* for a mirror-symmetric section the parity split is carried through. With the reflection T: (y, z) -> (-y, z),
+  panel j <-> n-1-j and a field point P <-> TP, a kernel M that is even under T (G, dG/dn, G*_1, dG*_1/dn:
+  M(TP; TQ) = M(P; Q)) has mirrored rows M(TP, j) = M(P, n-1-j), one that is odd (G*_0 = 2i d(G_K)/deta and its
+  normal derivative: M(TP; TQ) = -M(P; Q)) has M(TP, j) = -M(P, n-1-j). So only the starboard field rows are
+  computed, and a panel vector v splits into its symmetric and antisymmetric halves
+  v_s = (v + v[::-1])/2, v_a = (v - v[::-1])/2 (first h = n/2 panels); then
+      (M v)_s = M+ v_s, (M v)_a = M- v_a          (M even),
+      (M v)_s = M- v_a, (M v)_a = M+ v_s          (M odd),      M+- = M[:, :h] +- M[:, mirror],
+  which are the parity parts (b[:m] +- b[m:])/2 that ``solve`` forms from the mirrored rows. The waterline terms of
+  the O(tau) problem swap the two waterline points under T and split likewise.
+
+Results agree with the one-frequency path to rounding (tests/test_section_stack.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hydro.section.drift_problem import DriftSectionResult, contour_node_values, tangential_y_derivative
+from hydro.section.green import (drift_influence_from_nodes, green_wave_at_nodes, node_offsets, node_values_from_offsets,
+                                 wave_influence_from_nodes)
+
+__all__ = ["solve_stack"]
+
+
+class _Asymmetric:
+    """Panel vectors and row vectors as one block (all panels, all field rows)."""
+
+    def __init__(self, n_panels: int):
+        self.n_cols = n_panels
+
+    def pair(self, M):
+        return (M,)
+
+    def split(self, v):
+        return [v]
+
+    def join(self, parts):
+        return parts[0]
+
+    def apply(self, op, parts, odd: bool = False):
+        return [op[0] @ parts[0]]
+
+
+class _Symmetric:
+    """Panel vectors as (symmetric, antisymmetric) halves on the starboard panels; kernels as (M+, M-) on the
+    starboard field rows (module docstring)."""
+
+    def __init__(self, n_panels: int):
+        h = n_panels // 2
+        self.h = h
+        self.n_cols = h
+        self.mirror = np.arange(2 * h - 1, h - 1, -1)  # panels n-1 ... h: mirror images of panels 0 ... h-1
+
+    def pair(self, M):
+        left, right = M[..., : self.h], M[..., self.mirror]
+        return (left + right, left - right)
+
+    def split(self, v):
+        h = self.h
+        top, bottom = v[:, :h], v[:, ::-1][:, :h]
+        return [0.5 * (top + bottom), 0.5 * (top - bottom)]
+
+    def join(self, parts):
+        s, a = parts
+        return np.concatenate([s + a, (s - a)[:, ::-1]], axis=1)
+
+    def apply(self, op, parts, odd: bool = False):
+        if odd:
+            return [op[1] @ parts[1], op[0] @ parts[0]]
+        return [op[0] @ parts[0], op[1] @ parts[1]]
+
+
+class _StackedLeastSquares:
+    """QR factorisations of the collocation systems of every frequency of a block (one per parity for a
+    symmetric section), A = D + 1/2 on the body rows; solve returns R^-1 Q^H b (least squares)."""
+
+    def __init__(self, D_op: tuple, n_body: int):
+        diag = np.arange(n_body)
+        self.n_body = n_body
+        self.A = []
+        self.pinv = []
+        for D in D_op:
+            A = D.copy()
+            A[:, diag, diag] += 0.5
+            Q, R = np.linalg.qr(A, mode="reduced")
+            self.A.append(A)
+            # R is upper triangular: LU with partial pivoting leaves it as it is (no row exchanges, unit L), so
+            # this is the back substitution R X = Q^H, done once for every right-hand side to come
+            self.pinv.append(np.linalg.solve(R, np.swapaxes(Q.conj(), 1, 2)))
+
+    def solve(self, rhs: list) -> list:
+        return [P @ b for P, b in zip(self.pinv, rhs)]
+
+    def body_residual(self, phi: list, rhs: list) -> np.ndarray:
+        """Per frequency: the relative residual of the body equations (the largest over the parities), as
+        ``_LeastSquares.body_residual``."""
+        nb = self.n_body
+        norm = lambda a: np.sqrt(np.sum(a.real**2 + a.imag**2, axis=(1, 2)))
+        res = np.zeros(phi[0].shape[0])
+        for A, x, b in zip(self.A, phi, rhs):
+            size = norm(b[:, :nb])
+            r = norm(A[:, :nb] @ x - b[:, :nb])
+            if len(self.A) == 1:
+                res = r / np.maximum(size, 1e-300)
+            else:  # a parity without forcing does not count
+                res = np.maximum(res, np.where(size > 0, r / np.where(size > 0, size, 1.0), 0.0))
+        return res
+
+
+def _geometry(solver) -> dict:
+    """Everything the stacked solve uses that does not depend on the frequency, computed once per solver."""
+    if solver._stack_geometry is None:
+        rows = solver._n_half_rows if solver.symmetric else solver._field_y.size
+        n4g = solver._gy * solver._nz[:, None] - (solver._gz - solver.roll_centre_z) * solver._ny[:, None]
+        ngauss = np.stack([np.broadcast_to(solver._ny[:, None], n4g.shape),
+                           np.broadcast_to(solver._nz[:, None], n4g.shape), n4g])  # (3, n_panels, order)
+        n_panels = solver.panels.n
+        solver._stack_geometry = dict(
+            ops=_Symmetric(n_panels) if solver.symmetric else _Asymmetric(n_panels),
+            n_body=solver._n_body_rows,
+            offsets=node_offsets(solver._field_y[:rows], solver._field_z[:rows], solver.panels),
+            G_rank=solver._G_rank[:rows], D_rank=solver._D_rank[:rows],
+            n_panel=np.sum(ngauss * solver._gw[None], axis=2),  # (3, n_panels): int n_j ds
+            fk_weights=ngauss * solver._gw[None],                # (3, n_panels, order)
+            normal_moments=(solver.normals * solver._L[:, None]).T,  # (3, n_panels): int n_i ds
+        )
+    return solver._stack_geometry
+
+
+def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool) -> list:
+    """SectionResults of ``solver`` at the frequencies ``omegas`` (checked), wave_sets: one checked (n_waves, 2)
+    array of (nu, nu0) per frequency."""
+    from hydro.section.solver import SectionResult
+
+    geo = _geometry(solver)
+    ops = geo["ops"]
+    panels = solver.panels
+    nf = omegas.size
+    n = panels.n
+    g, rho = solver.g, solver.rho
+    K = omegas**2 / g
+    Kc = K[:, None, None]
+    counts = [w.shape[0] for w in wave_sets]
+    n_waves = max(counts)
+    # the waves padded to a common count; a padded wave (nu = K, nu0 = 0) has no forcing and is dropped at the end
+    waves = np.empty((nf, n_waves, 2))
+    waves[..., 0] = K[:, None]
+    waves[..., 1] = 0.0
+    live = np.zeros((nf, n_waves))
+    for f, w in enumerate(wave_sets):
+        waves[f, : counts[f]] = w
+        live[f, : counts[f]] = 1.0
+    # incident wave phi_I and dphi_I/dn at the Gauss points, (n_freq, n_waves, n_panels, order)
+    nu = waves[..., 0][..., None, None]
+    nu0 = waves[..., 1][..., None, None]
+    phi_i = (1j * g / np.sqrt(g * nu)) * np.exp(-nu * solver._gz + 1j * nu0 * solver._gy)
+    dn_i = phi_i * (-nu * solver._nz[:, None] + 1j * nu0 * solver._ny[:, None])
+    dn_panel = np.sum(dn_i * solver._gw, axis=-1) * live[..., None]  # (n_freq, n_waves, n_panels)
+    # normal velocities: radiation modes, then -dphi_I/dn (panel averages), (n_freq, n_panels, 3 + n_waves)
+    vn = np.concatenate([np.broadcast_to(solver.normals, (nf, n, 3)), -np.swapaxes(dn_panel / solver._L, 1, 2)],
+                        axis=2)
+
+    nv = node_values_from_offsets(geo["offsets"], Kc)
+    Gw, Dw = wave_influence_from_nodes(nv, panels)
+    G_op = ops.pair(geo["G_rank"] + Gw)
+    lsq = _StackedLeastSquares(ops.pair(geo["D_rank"] + Dw), geo["n_body"])
+    vn_p = ops.split(vn)
+    rhs = ops.apply(G_op, vn_p)
+    phi_p = lsq.solve(rhs)
+    body_res = lsq.body_residual(phi_p, rhs)
+    phi = ops.join(phi_p)                                           # (n_freq, n_panels, 3 + n_waves)
+
+    phi_rad = phi[:, :, :3]
+    coef = -rho * (geo["normal_moments"] @ phi_rad)                 # (n_freq, 3 force, 3 motion)
+    added_mass = coef.real
+    damping = -omegas[:, None, None] * coef.imag
+    far = _far_field(solver, Kc, phi_rad)
+    phi_d = phi[:, :, 3:]
+    iwr = (1j * rho * omegas)[:, None, None]
+    fk = iwr * np.einsum("fwpq,jpq->fwj", phi_i, geo["fk_weights"])
+    dif = iwr * (np.swapaxes(phi_d, 1, 2) @ geo["n_panel"].T)       # phi_D constant on each panel
+    hask = -iwr * (dn_panel @ phi_rad)
+    drift_results = [None] * nf
+    if drift:
+        drift_results = _drift(solver, geo, nv, lsq, omegas, phi, phi_p, vn, vn_p, waves, counts)
+    out = []
+    for f in range(nf):
+        m = counts[f]
+        out.append(SectionResult(
+            drift=drift_results[f], omega=float(omegas[f]), K=float(K[f]), rho=rho, g=g,
+            added_mass=added_mass[f], damping=damping[f], radiation_potential=phi_rad[f].copy(),
+            radiation_far_field=far[f], waves=wave_sets[f], froude_krylov=fk[f, :m], diffraction=dif[f, :m],
+            diffraction_haskind=hask[f, :m], diffraction_potential=phi_d[f, :, :m].copy(),
+            residual=float(body_res[f]),
+        ))
+    return out
+
+
+def _far_field(solver, Kc: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """``SectionSolver._far_field`` of the radiation potentials phi (n_freq, n_panels, 3) (normal velocities: the
+    generalised normals): (n_freq, 2, 3)."""
+    out = np.zeros((phi.shape[0], 2, phi.shape[2]), complex)
+    for s, sign in enumerate((+1.0, -1.0)):
+        E = np.exp(-Kc * (solver._gz - 1j * sign * solver._gy))
+        dE = E * (-Kc * solver._nz[:, None] + 1j * sign * Kc * solver._ny[:, None])
+        Ei = np.sum(E * solver._gw, axis=-1)                         # (n_freq, n_panels)
+        dEi = np.sum(dE * solver._gw, axis=-1)
+        out[:, s] = 1j * (Ei @ solver.normals - np.einsum("fpj,fp->fj", phi, dEi))
+    return out
+
+
+def _drift(solver, geo, nv, lsq, omegas, phi1, phi1_p, vn1, vn1_p, waves, counts) -> list:
+    """``solve_drift`` (waterline terms included) for the block: one DriftSectionResult per frequency."""
+    ops = geo["ops"]
+    panels = solver.panels
+    rho, g = solver.rho, solver.g
+    n = panels.n
+    Gs0, Ds0, Gs1, Ds1 = drift_influence_from_nodes(nv, panels)
+    sub = lambda x, y: [a - b for a, b in zip(x, y)]
+    # G*_0 is odd under the reflection, G*_1 even (module docstring)
+    b0 = sub(ops.apply(ops.pair(Ds0), phi1_p, odd=True), ops.apply(ops.pair(Gs0), vn1_p, odd=True))
+    b1 = sub(ops.apply(ops.pair(Ds1), phi1_p), ops.apply(ops.pair(Gs1), vn1_p))
+    # waterline terms -2i [phi1(Q_p) G(P; Q_p) - phi1(Q_s) G(P; Q_s)]
+    phi1_n = np.moveaxis(phi1, 1, 0)  # (n_panels, n_freq, cols): the panel axis first, as the contour helpers take
+    nodes = contour_node_values(panels, phi1_n)
+    p_s, p_p = nodes[0][:, None, :], nodes[n][:, None, :]            # (n_freq, 1, cols)
+    G_wl = green_wave_at_nodes(nv, [0, n])                            # (n_freq, rows, 2): starboard, port
+    G_s, G_p = G_wl[:, :, 0, None], G_wl[:, :, 1, None]
+    if len(b0) == 1:
+        wl = [-2j * (G_p * p_p - G_s * p_s)]
+    else:  # the mirror image of P sees the two waterline points exchanged
+        wl = [-1j * (G_p + G_s) * (p_p - p_s), -1j * (G_p - G_s) * (p_p + p_s)]
+    b0 = [a + w for a, w in zip(b0, wl)]
+    phi_tau = ops.join(lsq.solve([np.concatenate([a, b], axis=2) for a, b in zip(b0, b1)]))
+    ncol = phi1.shape[2]
+    phi_tau0, phi_tau1 = phi_tau[:, :, :ncol], phi_tau[:, :, ncol:]
+
+    dphi_dy = np.moveaxis(tangential_y_derivative(panels, phi1_n, np.moveaxis(vn1, 1, 0)), 0, 1)
+    NL = geo["normal_moments"]
+    w2 = (omegas**2)[:, None, None]
+    c0 = -rho * NL @ (phi_tau0[:, :, :3] + 1j * g / w2 * dphi_dy[:, :, :3])
+    c1 = -rho * NL @ phi_tau1[:, :, :3]
+    c0_pot = -rho * NL @ phi_tau0[:, :, :3]
+
+    nu0 = waves[:, :, 1][:, None, :]                                  # (n_freq, 1, n_waves)
+    om = omegas[:, None, None]
+    phi_s_tau = phi_tau0[:, :, 3:] + nu0 * phi_tau1[:, :, 3:]         # each wave at its own nu0
+    integrand = 1j * om * phi_s_tau + (g / om) * (1j * nu0 * phi1[:, :, 3:] - dphi_dy[:, :, 3:])
+    f_tau = np.swapaxes(rho * NL @ integrand, 1, 2)
+    d_tau = np.swapaxes(rho * NL @ phi_s_tau, 1, 2)
+    out = []
+    for f, m in enumerate(counts):
+        cols = 3 + m
+        out.append(DriftSectionResult(
+            omega=float(omegas[f]), radiation_tau0=c0[f], radiation_tau1=c1[f], excitation_tau=f_tau[f, :m],
+            potential_tau0=phi_tau0[f, :, :cols].copy(), potential_tau1=phi_tau1[f, :, :cols].copy(),
+            waterline_terms=True, radiation_potential_tau0=c0_pot[f], scattering_integral_tau=d_tau[f, :m]))
+    return out
