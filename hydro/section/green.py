@@ -62,13 +62,17 @@ def wave_function_S(Z: np.ndarray) -> np.ndarray:
     On Im Z = 0, S = -e^{-Z} Ei(Z) (real). S'(Z) = -S(Z) - 1/Z.
     """
     Z = np.asarray(Z, dtype=complex)
+    return _wave_function_S(Z, np.exp(-Z))
+
+
+def _wave_function_S(Z: np.ndarray, emZ: np.ndarray) -> np.ndarray:
+    """``wave_function_S`` with e^{-Z} given."""
     u = -Z
     upper = u.imag >= 0.0
     # evaluate E = e^u E1(u) on the upper side when Im u == 0 (signed zero +0)
     u_eval = np.where(u.imag == 0.0, u.real + 0.0j, u)
     E = _exp1_scaled(u_eval)
-    eu = np.exp(u)
-    return E + np.where(upper, 1j * np.pi, -1j * np.pi) * eu
+    return E + np.where(upper, 1j * np.pi, -1j * np.pi) * emZ
 
 
 def _rankine_log_ratio(y, z, eta, zeta):
@@ -268,17 +272,27 @@ def node_offsets(py, pz, panels) -> np.ndarray:
 
 
 def node_values_from_offsets(offsets: np.ndarray, K) -> NodeValues:
-    """Node values at wave number K from ``node_offsets``: K a number, or an (n_freq, 1, 1) array of wave numbers
-    for a stack of frequencies ((n_freq, n_field, n_nodes) arrays, one E1 evaluation for all)."""
+    """``node_values`` from ``node_offsets``, K a number or an (n_freq, 1, 1) array of wave numbers (a stack of
+    frequencies: (n_freq, n_field, n_nodes) arrays, one E1 evaluation for all). The same quantities, e^{-Z}
+    evaluated once (``node_values`` evaluates it a second time inside S). ln Z is the same complex logarithm as
+    there: at small K the wave part of G is (S + ln Z)/pi differenced along the panel and divided by K, so a
+    one-ulp change of ln Z moves G by ~1e-12 relative at the lowest grid frequencies."""
     Zn = K * offsets
-    S = wave_function_S(Zn)
+    emZ = np.exp(-Zn)
     with np.errstate(divide="ignore", invalid="ignore"):
         logZ = np.log(Zn)
-    return NodeValues(K if isinstance(K, np.ndarray) else float(K), Zn, S, logZ, np.exp(-Zn))
+    S = _wave_function_S(Zn, emZ)
+    return NodeValues(K if isinstance(K, np.ndarray) else float(K), Zn, S, logZ, emZ)
 
 
 def node_values(py, pz, panels, K) -> NodeValues:
-    return node_values_from_offsets(node_offsets(py, pz, panels), K)
+    py = np.asarray(py, float)
+    pz = np.asarray(pz, float)
+    Zn = K * ((pz[:, None] + panels.z[None, :]) + 1j * (panels.y[None, :] - py[:, None]))
+    S = wave_function_S(Zn)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        logZ = np.log(Zn)
+    return NodeValues(float(K), Zn, S, logZ, np.exp(-Zn))
 
 
 def _e_minus_itheta(panels):

@@ -26,10 +26,11 @@ from __future__ import annotations
 import numpy as np
 
 from hydro.section.drift_problem import DriftSectionResult, contour_node_values, tangential_y_derivative
-from hydro.section.green import (drift_influence_from_nodes, green_wave_at_nodes, node_offsets, node_values_from_offsets,
-                                 wave_influence_from_nodes)
+from hydro.section.green import (drift_influence_from_nodes, green_wave_at_nodes, node_offsets,
+                                 node_values_from_offsets, wave_influence_from_nodes)
 
 __all__ = ["solve_stack"]
+
 
 
 class _Asymmetric:
@@ -125,10 +126,11 @@ def _geometry(solver) -> dict:
         ngauss = np.stack([np.broadcast_to(solver._ny[:, None], n4g.shape),
                            np.broadcast_to(solver._nz[:, None], n4g.shape), n4g])  # (3, n_panels, order)
         n_panels = solver.panels.n
+        offsets = node_offsets(solver._field_y[:rows], solver._field_z[:rows], solver.panels)
         solver._stack_geometry = dict(
             ops=_Symmetric(n_panels) if solver.symmetric else _Asymmetric(n_panels),
             n_body=solver._n_body_rows,
-            offsets=node_offsets(solver._field_y[:rows], solver._field_z[:rows], solver.panels),
+            offsets=offsets,
             G_rank=solver._G_rank[:rows], D_rank=solver._D_rank[:rows],
             n_panel=np.sum(ngauss * solver._gw[None], axis=2),  # (3, n_panels): int n_j ds
             fk_weights=ngauss * solver._gw[None],                # (3, n_panels, order)
@@ -152,20 +154,33 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool) -> lis
     Kc = K[:, None, None]
     counts = [w.shape[0] for w in wave_sets]
     n_waves = max(counts)
-    # the waves padded to a common count; a padded wave (nu = K, nu0 = 0) has no forcing and is dropped at the end
+    # the waves padded to a common count (nu = K, nu0 = 0, no forcing: dropped at the end) for the linear algebra;
+    # the incident wave itself only for the true waves, flat: wave t of frequency freq[t] in slot slot[t]
     waves = np.empty((nf, n_waves, 2))
     waves[..., 0] = K[:, None]
     waves[..., 1] = 0.0
-    live = np.zeros((nf, n_waves))
     for f, w in enumerate(wave_sets):
         waves[f, : counts[f]] = w
-        live[f, : counts[f]] = 1.0
-    # incident wave phi_I and dphi_I/dn at the Gauss points, (n_freq, n_waves, n_panels, order)
-    nu = waves[..., 0][..., None, None]
-    nu0 = waves[..., 1][..., None, None]
-    phi_i = (1j * g / np.sqrt(g * nu)) * np.exp(-nu * solver._gz + 1j * nu0 * solver._gy)
-    dn_i = phi_i * (-nu * solver._nz[:, None] + 1j * nu0 * solver._ny[:, None])
-    dn_panel = np.sum(dn_i * solver._gw, axis=-1) * live[..., None]  # (n_freq, n_waves, n_panels)
+    freq = np.repeat(np.arange(nf), counts)
+    slot = np.concatenate([np.arange(c) for c in counts]) if counts else np.zeros(0, int)
+    flat = waves[freq, slot]                                          # (n_total, 2)
+    nu = flat[:, 0][:, None, None]
+    nu0 = flat[:, 1][:, None, None]
+    # phi_I = (i g/omega_w) e^{-nu z + i nu0 y} at the Gauss points, in real arithmetic, (n_total, n_panels, order)
+    decay = np.exp(-nu * solver._gz) * (g / np.sqrt(g * nu))
+    phase = nu0 * solver._gy
+    phi_i = np.empty(decay.shape, complex)
+    phi_i.real = -decay * np.sin(phase)
+    phi_i.imag = decay * np.cos(phase)
+    # dphi_I/dn = (-nu n_z + i nu0 n_y) phi_I, n constant on a panel: int dphi_I/dn ds = (...) int phi_I ds
+    phi_i_panel = np.sum(phi_i * solver._gw, axis=-1)                # (n_total, n_panels)
+    dn_flat = phi_i_panel * (-flat[:, 0][:, None] * solver._nz + 1j * flat[:, 1][:, None] * solver._ny)
+    dn_panel = np.zeros((nf, n_waves, n), complex)
+    dn_panel[freq, slot] = dn_flat                                    # (n_freq, n_waves, n_panels)
+    # Froude-Krylov integrals int phi_I n_j ds, (n_total, 3)
+    fkw = geo["fk_weights"].reshape(3, -1).T
+    phi_i_flat = phi_i.reshape(phi_i.shape[0], fkw.shape[0])
+    fk_flat = (phi_i_flat.real @ fkw) + 1j * (phi_i_flat.imag @ fkw)
     # normal velocities: radiation modes, then -dphi_I/dn (panel averages), (n_freq, n_panels, 3 + n_waves)
     vn = np.concatenate([np.broadcast_to(solver.normals, (nf, n, 3)), -np.swapaxes(dn_panel / solver._L, 1, 2)],
                         axis=2)
@@ -187,7 +202,8 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool) -> lis
     far = _far_field(solver, Kc, phi_rad)
     phi_d = phi[:, :, 3:]
     iwr = (1j * rho * omegas)[:, None, None]
-    fk = iwr * np.einsum("fwpq,jpq->fwj", phi_i, geo["fk_weights"])
+    fk = np.zeros((nf, n_waves, 3), complex)
+    fk[freq, slot] = iwr[freq, 0] * fk_flat
     dif = iwr * (np.swapaxes(phi_d, 1, 2) @ geo["n_panel"].T)       # phi_D constant on each panel
     hask = -iwr * (dn_panel @ phi_rad)
     drift_results = [None] * nf

@@ -80,13 +80,16 @@ def _scatter_section(args):
     sc = SectionSolver(contour, n_panels=drift_coarse_panels(n_panels), rho=rho, g=g,
                        roll_centre_z=roll_centre_z) if extrapolate else None
     out = {}
-    for k, waves in jobs.items():
-        r = s.solve(omegas[k], waves=waves, drift=True)
+    ks = list(jobs)
+    # the grid frequencies of the section at once (SectionSolver.solve_frequencies: the same equations as solve)
+    fine = s.solve_frequencies([omegas[k] for k in ks], waves=[jobs[k] for k in ks], drift=True)
+    coarse = (sc.solve_frequencies([omegas[k] for k in ks], waves=[jobs[k] for k in ks], drift=True)
+              if sc is not None else [None] * len(ks))
+    for k, r, rc in zip(ks, fine, coarse):
         f_tau, d_tau = r.drift.excitation_tau, r.drift.scattering_integral_tau
-        if sc is not None:  # the O(tau) parts: Richardson from n and n/1.5 panels (strip_theory.richardson)
-            rc = sc.solve(omegas[k], waves=waves, drift=True).drift
-            f_tau = richardson(f_tau, rc.excitation_tau, s.panels.n, sc.panels.n)
-            d_tau = richardson(d_tau, rc.scattering_integral_tau, s.panels.n, sc.panels.n)
+        if rc is not None:  # the O(tau) parts: Richardson from n and n/1.5 panels (strip_theory.richardson)
+            f_tau = richardson(f_tau, rc.drift.excitation_tau, s.panels.n, sc.panels.n)
+            d_tau = richardson(d_tau, rc.drift.scattering_integral_tau, s.panels.n, sc.panels.n)
         out[k] = (r.froude_krylov, r.diffraction, r.diffraction / (1j * omegas[k]), f_tau, d_tau)
     return out
 
