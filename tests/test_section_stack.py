@@ -107,6 +107,23 @@ def test_stacked_equals_one_frequency_solves(seed, symmetric):
     _compare(stacked, single)
 
 
+def test_stacked_without_the_scattering_tau_potentials():
+    """wave_potentials=False: the same results, the O(tau) potentials of the radiation modes only."""
+    rng = np.random.default_rng(11)
+    s = SectionSolver(lewis_form(2.4, 1.0, 0.85), n_panels=30)
+    omegas = np.array([0.3, 0.9, 1.6, 2.8])
+    waves = _random_waves(rng, omegas)
+    single = [s.solve(w, waves=wv, drift=True) for w, wv in zip(omegas, waves)]
+    stacked = s.solve_frequencies(omegas, waves=waves, drift=True, wave_potentials=False)
+    for r in stacked:
+        assert r.drift.potential_tau0.shape == r.drift.potential_tau1.shape == (s.panels.n, 3)
+    for r, one in zip(stacked, single):
+        object.__setattr__(one, "drift", type(one.drift)(**{**one.drift.__dict__,
+                                                           "potential_tau0": one.drift.potential_tau0[:, :3],
+                                                           "potential_tau1": one.drift.potential_tau1[:, :3]}))
+    _compare(stacked, single)
+
+
 def test_stacked_without_waves_or_drift_and_beam_waves():
     s = SectionSolver(lewis_form(2.4, 1.0, 0.85), n_panels=30)
     omegas = np.array([0.4, 1.1, 2.5])

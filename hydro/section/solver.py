@@ -237,13 +237,16 @@ class SectionSolver:
     #: stacked arrays in the cache (bench/bench_section_stack.py measures the choice)
     STACK_ELEMENTS = 20_000
 
-    def solve_frequencies(self, omegas, waves=None, drift: bool = False) -> list[SectionResult]:
+    def solve_frequencies(self, omegas, waves=None, drift: bool = False,
+                          wave_potentials: bool = True) -> list[SectionResult]:
         """``solve`` at every frequency of ``omegas``: the same equations, with the frequencies stacked into arrays
         (n_freq, ...) instead of a loop (hydro.section.stacked). The results agree with ``solve`` to rounding
         (tests/test_section_stack.py compares the two on random sections and frequencies).
 
         waves: None (no diffraction), or a sequence of one entry per frequency, each as ``solve``'s ``waves``
         (None, "beam" or (n_waves, 2) pairs (nu, nu0)); the number of waves may differ between frequencies.
+        wave_potentials=False: the drift results keep the O(tau) potentials of the radiation modes only
+        (potential_tau0/1 of shape (n_panels, 3)); their forces and integrals are the same, and cheaper.
         """
         from hydro.section.stacked import solve_stack
 
@@ -262,7 +265,7 @@ class SectionSolver:
         out: list[SectionResult] = []
         for start in range(0, omegas.size, block):
             sl = slice(start, start + block)
-            out.extend(solve_stack(self, omegas[sl], wave_sets[sl], drift))
+            out.extend(solve_stack(self, omegas[sl], wave_sets[sl], drift, wave_potentials))
         return out
 
     def infinite_frequency_added_mass(self) -> np.ndarray:

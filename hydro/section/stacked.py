@@ -36,11 +36,21 @@ __all__ = ["solve_stack"]
 class _Asymmetric:
     """Panel vectors and row vectors as one block (all panels, all field rows)."""
 
+    n_parts = 1
+
     def __init__(self, n_panels: int):
         self.n_cols = n_panels
 
     def pair(self, M):
         return (M,)
+
+    def functional(self, F):
+        """A functional on panel vectors, F (k, n_panels), as it acts on the parts: F v = sum_k F_k v_k."""
+        return [F]
+
+    def project(self, W, op, parts, odd: bool = False):
+        """sum_k W_k (M v)_k for W_k (n_freq, k, rows) acting on the row parts of M v."""
+        return (W[0] @ op[0]) @ parts[0]
 
     def split(self, v):
         return [v]
@@ -56,6 +66,8 @@ class _Symmetric:
     """Panel vectors as (symmetric, antisymmetric) halves on the starboard panels; kernels as (M+, M-) on the
     starboard field rows (module docstring)."""
 
+    n_parts = 2
+
     def __init__(self, n_panels: int):
         h = n_panels // 2
         self.h = h
@@ -65,6 +77,16 @@ class _Symmetric:
     def pair(self, M):
         left, right = M[..., : self.h], M[..., self.mirror]
         return (left + right, left - right)
+
+    def functional(self, F):
+        """F v = F+ v_s + F- v_a for v = join(v_s, v_a)."""
+        return list(self.pair(F))
+
+    def project(self, W, op, parts, odd: bool = False):
+        """sum_k W_k (M v)_k (see apply) with the small left factors applied to the kernels first."""
+        if odd:
+            return (W[0] @ op[1]) @ parts[1] + (W[1] @ op[0]) @ parts[0]
+        return (W[0] @ op[0]) @ parts[0] + (W[1] @ op[1]) @ parts[1]
 
     def split(self, v):
         h = self.h
@@ -139,9 +161,10 @@ def _geometry(solver) -> dict:
     return solver._stack_geometry
 
 
-def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool) -> list:
+def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_potentials: bool = True) -> list:
     """SectionResults of ``solver`` at the frequencies ``omegas`` (checked), wave_sets: one checked (n_waves, 2)
-    array of (nu, nu0) per frequency."""
+    array of (nu, nu0) per frequency. wave_potentials=False leaves the O(tau) potentials of the scattering problems
+    out of the drift results (their potential_tau0/1 then have the 3 radiation columns only)."""
     from hydro.section.solver import SectionResult
 
     geo = _geometry(solver)
@@ -208,7 +231,7 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool) -> lis
     hask = -iwr * (dn_panel @ phi_rad)
     drift_results = [None] * nf
     if drift:
-        drift_results = _drift(solver, geo, nv, lsq, omegas, phi, phi_p, vn, vn_p, waves, counts)
+        drift_results = _drift(solver, geo, nv, lsq, omegas, phi, phi_p, vn, vn_p, waves, counts, wave_potentials)
     out = []
     for f in range(nf):
         m = counts[f]
@@ -235,30 +258,42 @@ def _far_field(solver, Kc: np.ndarray, phi: np.ndarray) -> np.ndarray:
     return out
 
 
-def _drift(solver, geo, nv, lsq, omegas, phi1, phi1_p, vn1, vn1_p, waves, counts) -> list:
-    """``solve_drift`` (waterline terms included) for the block: one DriftSectionResult per frequency."""
+def _drift(solver, geo, nv, lsq, omegas, phi1, phi1_p, vn1, vn1_p, waves, counts, wave_potentials: bool) -> list:
+    """``solve_drift`` (waterline terms included) for the block: one DriftSectionResult per frequency.
+
+    The O(tau) potentials of the radiation modes are solved for; of the scattering problems only the integrals
+    N phi_tau (N = int n_i ds over each panel) enter the results, so they are formed as (N R^-1 Q^H) b without the
+    potentials (the left factor has 3 rows where the potentials have n_panels), unless ``wave_potentials`` asks
+    for the potentials too."""
     ops = geo["ops"]
     panels = solver.panels
     rho, g = solver.rho, solver.g
     n = panels.n
-    Gs0, Ds0, Gs1, Ds1 = drift_influence_from_nodes(nv, panels)
-    sub = lambda x, y: [a - b for a, b in zip(x, y)]
-    # G*_0 is odd under the reflection, G*_1 even (module docstring)
-    b0 = sub(ops.apply(ops.pair(Ds0), phi1_p, odd=True), ops.apply(ops.pair(Gs0), vn1_p, odd=True))
-    b1 = sub(ops.apply(ops.pair(Ds1), phi1_p), ops.apply(ops.pair(Gs1), vn1_p))
-    # waterline terms -2i [phi1(Q_p) G(P; Q_p) - phi1(Q_s) G(P; Q_s)]
+    Gs0, Ds0, Gs1, Ds1 = (ops.pair(M) for M in drift_influence_from_nodes(nv, panels))
+    # waterline terms -2i [phi1(Q_p) G(P; Q_p) - phi1(Q_s) G(P; Q_s)], per parity a sum of outer products
+    # (row vector) x (column values)
     phi1_n = np.moveaxis(phi1, 1, 0)  # (n_panels, n_freq, cols): the panel axis first, as the contour helpers take
     nodes = contour_node_values(panels, phi1_n)
     p_s, p_p = nodes[0][:, None, :], nodes[n][:, None, :]            # (n_freq, 1, cols)
     G_wl = green_wave_at_nodes(nv, [0, n])                            # (n_freq, rows, 2): starboard, port
     G_s, G_p = G_wl[:, :, 0, None], G_wl[:, :, 1, None]
-    if len(b0) == 1:
-        wl = [-2j * (G_p * p_p - G_s * p_s)]
+    if ops.n_parts == 1:
+        wl = [[(-2j * G_p, p_p), (2j * G_s, p_s)]]
     else:  # the mirror image of P sees the two waterline points exchanged
-        wl = [-1j * (G_p + G_s) * (p_p - p_s), -1j * (G_p - G_s) * (p_p + p_s)]
-    b0 = [a + w for a, w in zip(b0, wl)]
+        wl = [[(-1j * (G_p + G_s), p_p - p_s)], [(-1j * (G_p - G_s), p_p + p_s)]]
+
+    def rhs(cols):
+        """The right-hand sides of phi_tau0 (G*_0: odd) and phi_tau1 (G*_1: even) for the columns cols."""
+        ph, vn = [v[:, :, cols] for v in phi1_p], [v[:, :, cols] for v in vn1_p]
+        b0 = [a - b + sum(gv * pv[:, :, cols] for gv, pv in w)
+              for a, b, w in zip(ops.apply(Ds0, ph, odd=True), ops.apply(Gs0, vn, odd=True), wl)]
+        b1 = [a - b for a, b in zip(ops.apply(Ds1, ph), ops.apply(Gs1, vn))]
+        return b0, b1
+
+    solved = slice(None) if wave_potentials else slice(0, 3)
+    b0, b1 = rhs(solved)
     phi_tau = ops.join(lsq.solve([np.concatenate([a, b], axis=2) for a, b in zip(b0, b1)]))
-    ncol = phi1.shape[2]
+    ncol = b0[0].shape[2]
     phi_tau0, phi_tau1 = phi_tau[:, :, :ncol], phi_tau[:, :, ncol:]
 
     dphi_dy = np.moveaxis(tangential_y_derivative(panels, phi1_n, np.moveaxis(vn1, 1, 0)), 0, 1)
@@ -268,15 +303,22 @@ def _drift(solver, geo, nv, lsq, omegas, phi1, phi1_p, vn1, vn1_p, waves, counts
     c1 = -rho * NL @ phi_tau1[:, :, :3]
     c0_pot = -rho * NL @ phi_tau0[:, :, :3]
 
+    # scattering: N phi_tau = sum over parities of W_k b_k, W_k = N_k R_k^-1 Q_k^H (n_freq, 3, rows)
+    W = [F @ P for F, P in zip(ops.functional(NL), lsq.pinv)]
+    waves_only = slice(3, None)
+    ph, vn = [v[:, :, waves_only] for v in phi1_p], [v[:, :, waves_only] for v in vn1_p]
+    N_tau0 = (ops.project(W, Ds0, ph, odd=True) - ops.project(W, Gs0, vn, odd=True)
+              + sum((Wk @ gv) * pv[:, :, waves_only] for Wk, w in zip(W, wl) for gv, pv in w))
+    N_tau1 = ops.project(W, Ds1, ph) - ops.project(W, Gs1, vn)
     nu0 = waves[:, :, 1][:, None, :]                                  # (n_freq, 1, n_waves)
     om = omegas[:, None, None]
-    phi_s_tau = phi_tau0[:, :, 3:] + nu0 * phi_tau1[:, :, 3:]         # each wave at its own nu0
-    integrand = 1j * om * phi_s_tau + (g / om) * (1j * nu0 * phi1[:, :, 3:] - dphi_dy[:, :, 3:])
-    f_tau = np.swapaxes(rho * NL @ integrand, 1, 2)
-    d_tau = np.swapaxes(rho * NL @ phi_s_tau, 1, 2)
+    N_s_tau = N_tau0 + nu0 * N_tau1                                   # each wave at its own nu0
+    f_tau = np.swapaxes(rho * (1j * om * N_s_tau + (g / om) * (NL @ (1j * nu0 * phi1[:, :, 3:] - dphi_dy[:, :, 3:]))),
+                        1, 2)
+    d_tau = np.swapaxes(rho * N_s_tau, 1, 2)
     out = []
     for f, m in enumerate(counts):
-        cols = 3 + m
+        cols = 3 + m if wave_potentials else 3
         out.append(DriftSectionResult(
             omega=float(omegas[f]), radiation_tau0=c0[f], radiation_tau1=c1[f], excitation_tau=f_tau[f, :m],
             potential_tau0=phi_tau0[f, :, :cols].copy(), potential_tau1=phi_tau1[f, :, :cols].copy(),

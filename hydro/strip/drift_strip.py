@@ -82,8 +82,10 @@ def _scatter_section(args):
     out = {}
     ks = list(jobs)
     # the grid frequencies of the section at once (SectionSolver.solve_frequencies: the same equations as solve)
-    fine = s.solve_frequencies([omegas[k] for k in ks], waves=[jobs[k] for k in ks], drift=True)
-    coarse = (sc.solve_frequencies([omegas[k] for k in ks], waves=[jobs[k] for k in ks], drift=True)
+    fine = s.solve_frequencies([omegas[k] for k in ks], waves=[jobs[k] for k in ks], drift=True,
+                               wave_potentials=False)
+    coarse = (sc.solve_frequencies([omegas[k] for k in ks], waves=[jobs[k] for k in ks], drift=True,
+                                   wave_potentials=False)
               if sc is not None else [None] * len(ks))
     for k, r, rc in zip(ks, fine, coarse):
         f_tau, d_tau = r.drift.excitation_tau, r.drift.scattering_integral_tau

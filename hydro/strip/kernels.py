@@ -104,8 +104,9 @@ def solve_section_with_scattering(args):
     nw = len(omegas)
     wave_sets = [waves_per_k.get(k) for k in range(nw)]
     wave_sets = [w if w is not None and len(w) else None for w in wave_sets]
-    # all grid frequencies of the section at once (SectionSolver.solve_frequencies: the same equations as solve)
-    fine = s.solve_frequencies(omegas, waves=wave_sets, drift=drift)
+    # all grid frequencies of the section at once (SectionSolver.solve_frequencies: the same equations as solve;
+    # the O(tau) scattering potentials themselves are not needed, only their integrals)
+    fine = s.solve_frequencies(omegas, waves=wave_sets, drift=drift, wave_potentials=False)
     a = np.stack([r.added_mass for r in fine])
     b = np.stack([r.damping for r in fine])
     phi = np.stack([r.radiation_potential for r in fine])
@@ -116,7 +117,7 @@ def solve_section_with_scattering(args):
                        for r in fine])
         parts = [scattering_parts(r, w) if wv is not None else None for r, w, wv in zip(fine, omegas, wave_sets)]
         if sc is not None:
-            coarse = sc.solve_frequencies(omegas, waves=wave_sets, drift=True)
+            coarse = sc.solve_frequencies(omegas, waves=wave_sets, drift=True, wave_potentials=False)
             dr_c = np.stack([np.stack([rc.drift.radiation_tau0, rc.drift.radiation_potential_tau0,
                                        rc.drift.radiation_tau1]) for rc in coarse])
             dr = richardson(dr, dr_c, s.panels.n, sc.panels.n)
