@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hydro.section.drift_problem import DriftSectionResult, contour_node_values, tangential_y_derivative
+from hydro.section.drift_problem import DriftSectionResult, contour_node_values
 from hydro.section.green import (drift_influence_from_nodes, green_wave_at_nodes, node_offsets,
                                  node_values_from_offsets, wave_influence_from_nodes)
 
@@ -149,6 +149,12 @@ def _geometry(solver) -> dict:
                            np.broadcast_to(solver._nz[:, None], n4g.shape), n4g])  # (3, n_panels, order)
         n_panels = solver.panels.n
         offsets = node_offsets(solver._field_y[:rows], solver._field_z[:rows], solver.panels)
+        L = solver._L
+        NL = (solver.normals * L[:, None]).T
+        ny, nz = solver.panels.normals
+        # d/ds of the node values of a panel vector (drift_problem.tangential_y_derivative) as a matrix
+        nodes = contour_node_values(solver.panels, np.eye(n_panels))
+        ds_matrix = (nodes[1:] - nodes[:-1]) / L[:, None]
         solver._stack_geometry = dict(
             ops=_Symmetric(n_panels) if solver.symmetric else _Asymmetric(n_panels),
             n_body=solver._n_body_rows,
@@ -156,7 +162,9 @@ def _geometry(solver) -> dict:
             G_rank=solver._G_rank[:rows], D_rank=solver._D_rank[:rows],
             n_panel=np.sum(ngauss * solver._gw[None], axis=2),  # (3, n_panels): int n_j ds
             fk_weights=ngauss * solver._gw[None],                # (3, n_panels, order)
-            normal_moments=(solver.normals * solver._L[:, None]).T,  # (3, n_panels): int n_i ds
+            normal_moments=NL,                                       # (3, n_panels): int n_i ds
+            waterline_extrapolation=(L[0] / (L[0] + L[1]), L[-1] / (L[-1] + L[-2])),
+            dy_functionals=(-(NL * nz) @ ds_matrix, NL * ny),
         )
     return solver._stack_geometry
 
@@ -271,10 +279,10 @@ def _drift(solver, geo, nv, lsq, omegas, phi1, phi1_p, vn1, vn1_p, waves, counts
     n = panels.n
     Gs0, Ds0, Gs1, Ds1 = (ops.pair(M) for M in drift_influence_from_nodes(nv, panels))
     # waterline terms -2i [phi1(Q_p) G(P; Q_p) - phi1(Q_s) G(P; Q_s)], per parity a sum of outer products
-    # (row vector) x (column values)
-    phi1_n = np.moveaxis(phi1, 1, 0)  # (n_panels, n_freq, cols): the panel axis first, as the contour helpers take
-    nodes = contour_node_values(panels, phi1_n)
-    p_s, p_p = nodes[0][:, None, :], nodes[n][:, None, :]            # (n_freq, 1, cols)
+    # (row vector) x (column values); phi1 at the waterline nodes extrapolated as contour_node_values does
+    e0, e1 = geo["waterline_extrapolation"]
+    p_s = (phi1[:, 0] - e0 * (phi1[:, 1] - phi1[:, 0]))[:, None, :]     # (n_freq, 1, cols)
+    p_p = (phi1[:, -1] - e1 * (phi1[:, -2] - phi1[:, -1]))[:, None, :]
     G_wl = green_wave_at_nodes(nv, [0, n])                            # (n_freq, rows, 2): starboard, port
     G_s, G_p = G_wl[:, :, 0, None], G_wl[:, :, 1, None]
     if ops.n_parts == 1:
@@ -296,10 +304,12 @@ def _drift(solver, geo, nv, lsq, omegas, phi1, phi1_p, vn1, vn1_p, waves, counts
     ncol = b0[0].shape[2]
     phi_tau0, phi_tau1 = phi_tau[:, :, :ncol], phi_tau[:, :, ncol:]
 
-    dphi_dy = np.moveaxis(tangential_y_derivative(panels, phi1_n, np.moveaxis(vn1, 1, 0)), 0, 1)
+    # N dphi1/dy (tangential_y_derivative, a linear map of phi1 and dphi1/dn: two (3, n_panels) functionals)
+    Fy_phi, Fy_vn = geo["dy_functionals"]
+    N_dphi_dy = Fy_phi @ phi1 + Fy_vn @ vn1                          # (n_freq, 3, cols)
     NL = geo["normal_moments"]
     w2 = (omegas**2)[:, None, None]
-    c0 = -rho * NL @ (phi_tau0[:, :, :3] + 1j * g / w2 * dphi_dy[:, :, :3])
+    c0 = -rho * (NL @ phi_tau0[:, :, :3] + 1j * g / w2 * N_dphi_dy[:, :, :3])
     c1 = -rho * NL @ phi_tau1[:, :, :3]
     c0_pot = -rho * NL @ phi_tau0[:, :, :3]
 
@@ -313,7 +323,7 @@ def _drift(solver, geo, nv, lsq, omegas, phi1, phi1_p, vn1, vn1_p, waves, counts
     nu0 = waves[:, :, 1][:, None, :]                                  # (n_freq, 1, n_waves)
     om = omegas[:, None, None]
     N_s_tau = N_tau0 + nu0 * N_tau1                                   # each wave at its own nu0
-    f_tau = np.swapaxes(rho * (1j * om * N_s_tau + (g / om) * (NL @ (1j * nu0 * phi1[:, :, 3:] - dphi_dy[:, :, 3:]))),
+    f_tau = np.swapaxes(rho * (1j * om * N_s_tau + (g / om) * (1j * nu0 * (NL @ phi1[:, :, 3:]) - N_dphi_dy[:, :, 3:])),
                         1, 2)
     d_tau = np.swapaxes(rho * N_s_tau, 1, 2)
     out = []
