@@ -197,21 +197,13 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
     flat = waves[freq, slot]                                          # (n_total, 2)
     nu = flat[:, 0][:, None, None]
     nu0 = flat[:, 1][:, None, None]
-    # phi_I = (i g/omega_w) e^{-nu z + i nu0 y} at the Gauss points, in real arithmetic, (n_total, n_panels, order)
-    decay = np.exp(-nu * solver._gz) * (g / np.sqrt(g * nu))
-    phase = nu0 * solver._gy
-    phi_i = np.empty(decay.shape, complex)
-    phi_i.real = -decay * np.sin(phase)
-    phi_i.imag = decay * np.cos(phase)
+    # the incident wave's panel integrals int phi_I ds (n_total, n_panels) and Froude-Krylov integrals
+    # int phi_I n_j ds (n_total, 3)
+    phi_i_panel, fk_flat = _incident(solver, geo, flat)
     # dphi_I/dn = (-nu n_z + i nu0 n_y) phi_I, n constant on a panel: int dphi_I/dn ds = (...) int phi_I ds
-    phi_i_panel = np.sum(phi_i * solver._gw, axis=-1)                # (n_total, n_panels)
     dn_flat = phi_i_panel * (-flat[:, 0][:, None] * solver._nz + 1j * flat[:, 1][:, None] * solver._ny)
     dn_panel = np.zeros((nf, n_waves, n), complex)
     dn_panel[freq, slot] = dn_flat                                    # (n_freq, n_waves, n_panels)
-    # Froude-Krylov integrals int phi_I n_j ds, (n_total, 3)
-    fkw = geo["fk_weights"].reshape(3, -1).T
-    phi_i_flat = phi_i.reshape(phi_i.shape[0], fkw.shape[0])
-    fk_flat = (phi_i_flat.real @ fkw) + 1j * (phi_i_flat.imag @ fkw)
     # normal velocities: radiation modes, then -dphi_I/dn (panel averages), (n_freq, n_panels, 3 + n_waves)
     vn = np.concatenate([np.broadcast_to(solver.normals, (nf, n, 3)), -np.swapaxes(dn_panel / solver._L, 1, 2)],
                         axis=2)
@@ -251,6 +243,43 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
             residual=float(body_res[f]),
         ))
     return out
+
+
+def _incident(solver, geo, waves: np.ndarray):
+    """Panel integrals of the incident wave phi_I = (i g/omega_w) e^{-nu z + i nu0 y} (Gauss points of each panel)
+    for waves (n_total, 2) of (nu, nu0): int phi_I ds (n_total, n_panels) and int phi_I n_j ds (n_total, 3), in
+    real arithmetic. For a mirror-symmetric section only the starboard panels are evaluated: at the mirror image of
+    a point e^{i nu0 y} becomes its conjugate, and n_2, n_4 change sign while n_3 does not, so the sway and roll
+    integrals are -2 sum a e^{-nu z} sin(nu0 y) n_j ds and the heave integral 2i sum a e^{-nu z} cos(nu0 y) n_3 ds
+    over the starboard half (a = g/omega_w)."""
+    nu = waves[:, 0][:, None, None]
+    nu0 = waves[:, 1][:, None, None]
+    n = solver.panels.n
+    h = n // 2 if solver.symmetric else n
+    gy, gz, gw = solver._gy[:h], solver._gz[:h], solver._gw[:h]
+    decay = np.exp(-nu * gz) * (solver.g / np.sqrt(solver.g * nu))  # (n_total, h, order)
+    phase = nu0 * gy
+    sin_part = decay * np.sin(phase)
+    cos_part = decay * np.cos(phase)
+    fkw = geo["fk_weights"][:, :h].reshape(3, -1).T                  # (h * order, 3)
+    sin_flat = sin_part.reshape(sin_part.shape[0], fkw.shape[0])
+    cos_flat = cos_part.reshape(cos_part.shape[0], fkw.shape[0])
+    s_int = np.sum(sin_part * gw, axis=-1)                             # (n_total, h)
+    c_int = np.sum(cos_part * gw, axis=-1)
+    phi_panel = np.empty((waves.shape[0], n), complex)
+    fk = np.empty((waves.shape[0], 3), complex)
+    if not solver.symmetric:                                           # phi_I = a e^{-nu z} (-sin + i cos)
+        phi_panel.real, phi_panel.imag = -s_int, c_int
+        fk.real = -(sin_flat @ fkw)
+        fk.imag = cos_flat @ fkw
+        return phi_panel, fk
+    mirror = np.arange(n - 1, h - 1, -1)                               # panel n-1-j mirrors panel j
+    phi_panel.real[:, :h], phi_panel.imag[:, :h] = -s_int, c_int
+    phi_panel.real[:, mirror], phi_panel.imag[:, mirror] = s_int, c_int
+    odd = -2.0 * (sin_flat @ fkw[:, [0, 2]])                           # sway, roll
+    fk.real[:, [0, 2]], fk.imag[:, [0, 2]] = odd, 0.0
+    fk.real[:, 1], fk.imag[:, 1] = 0.0, 2.0 * (cos_flat @ fkw[:, 1])   # heave
+    return phi_panel, fk
 
 
 def _far_field(solver, Kc: np.ndarray, phi: np.ndarray) -> np.ndarray:
