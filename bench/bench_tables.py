@@ -50,6 +50,30 @@ def build(workers, fns=(0.15,), roll_damping="ikeda"):
                         roll_damping=roll_damping, workers=workers, progress=None)
 
 
+class SectionPassTimer:
+    """Wall time spent in hydro.strip.strip_theory.parallel_map (the 2D section pass in the worker processes) during
+    a build; the rest of the build's wall time is serial work before and after it (set-up, imports, splines, strip
+    integration, motions)."""
+
+    def __enter__(self):
+        import hydro.strip.strip_theory as st
+
+        self._st, self._orig, self.wall = st, st.parallel_map, 0.0
+
+        def timed_map(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return self._orig(*a, **k)
+            finally:
+                self.wall += time.perf_counter() - t0
+
+        st.parallel_map = timed_map
+        return self
+
+    def __exit__(self, *exc):
+        self._st.parallel_map = self._orig
+
+
 def timed(fn, repeat):
     """(best wall, cpu of that run, result, load before it) over `repeat` runs."""
     best = None
@@ -66,9 +90,12 @@ def timed(fn, repeat):
 # parts of the profile: (label, predicate on (file, function name))
 _PARTS = [
     ("2D: Green functions (green.py, special.py)", lambda f, n: f.endswith(("section/green.py", "section/special.py"))),
-    ("2D: least squares (scipy.linalg QR, triangular solves)", lambda f, n: "scipy/linalg" in f),
-    ("2D: drift problem (drift_problem.py)", lambda f, n: f.endswith("section/drift_problem.py")),
-    ("2D: rest of the section solver", lambda f, n: f.endswith(("section/solver.py", "section/geometry.py"))),
+    ("2D: least squares (numpy/scipy.linalg QR, solves)", lambda f, n: "scipy/linalg" in f or "numpy/linalg" in f
+     or (f.endswith("section/stacked.py") and n in ("__init__", "solve", "body_residual"))),
+    ("2D: drift problem (drift_problem.py, stacked._drift)", lambda f, n: f.endswith("section/drift_problem.py")
+     or (f.endswith("section/stacked.py") and n in ("_drift", "project", "rhs"))),
+    ("2D: rest of the section solver", lambda f, n: f.endswith(("section/solver.py", "section/geometry.py",
+                                                                 "section/stacked.py"))),
     ("strip integration, motions, tables", lambda f, n: "/hydro/strip/" in f or "/hydro/tables/" in f),
     ("Ikeda roll damping (roll_damping.py)", lambda f, n: f.endswith("ship/roll_damping.py")),
 ]
@@ -116,8 +143,15 @@ def main():
     nc = os.cpu_count()
     print(f"S-175 table as `hydro tables --fn 0.15`: 40 frequencies x 13 headings x 4 drift angles, Ikeda roll "
           f"damping; {nc} cores; best of {args.repeat}")
-    wall_n, cpu_n, t_n, load_n = timed(lambda: build(nc), args.repeat)
+    with SectionPassTimer() as timer:
+        def build_n():
+            timer.wall = 0.0
+            return build(nc), timer.wall
+
+        wall_n, cpu_n, (t_n, pass_n), load_n = timed(build_n, args.repeat)
     print(f"  build_tables, {nc} workers : {wall_n:6.2f} s wall, {cpu_n:6.2f} s CPU   (goal <= 5 s wall)  [{load_n}]")
+    print(f"    of which the 2D section pass in {nc} worker processes {pass_n:5.2f} s wall, serial work before and after "
+          f"it {wall_n - pass_n:5.2f} s (the first build also imports scipy.interpolate & co.)")
     wall_1, cpu_1, t_1, load_1 = timed(lambda: build(1), args.repeat)
     same = all(np.array_equal(t_n[k], t_1[k]) for k in t_1 if k != "metadata")
     print(f"  build_tables, 1 worker  : {wall_1:6.2f} s wall, {cpu_1:6.2f} s CPU   -> {wall_1 / wall_n:.2f}x with "
