@@ -110,16 +110,15 @@ class _StackedLeastSquares:
     def __init__(self, D_op: tuple, n_body: int):
         diag = np.arange(n_body)
         self.n_body = n_body
-        self.A = []
-        self.pinv = []
-        for D in D_op:
-            A = D.copy()
-            A[:, diag, diag] += 0.5
-            Q, R = np.linalg.qr(A, mode="reduced")
-            self.A.append(A)
-            # R is upper triangular: LU with partial pivoting leaves it as it is (no row exchanges, unit L), so
-            # this is the back substitution R X = Q^H, done once for every right-hand side to come
-            self.pinv.append(np.linalg.solve(R, np.swapaxes(Q.conj(), 1, 2)))
+        nf = D_op[0].shape[0]
+        A = np.concatenate(D_op, axis=0)  # the parities one after the other: one factorisation call for all
+        A[:, diag, diag] += 0.5
+        Q, R = np.linalg.qr(A, mode="reduced")
+        # R is upper triangular: LU with partial pivoting leaves it as it is (no row exchanges, unit L), so this is
+        # the back substitution R X = Q^H, done once for every right-hand side to come
+        pinv = np.linalg.solve(R, np.swapaxes(Q.conj(), 1, 2))
+        self.A = [A[k * nf:(k + 1) * nf] for k in range(len(D_op))]
+        self.pinv = [pinv[k * nf:(k + 1) * nf] for k in range(len(D_op))]
 
     def solve(self, rhs: list) -> list:
         return [P @ b for P, b in zip(self.pinv, rhs)]

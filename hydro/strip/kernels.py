@@ -107,19 +107,19 @@ def solve_section_with_scattering(args):
     # all grid frequencies of the section at once (SectionSolver.solve_frequencies: the same equations as solve;
     # the O(tau) scattering potentials themselves are not needed, only their integrals)
     fine = s.solve_frequencies(omegas, waves=wave_sets, drift=drift, wave_potentials=False)
-    a = np.stack([r.added_mass for r in fine])
-    b = np.stack([r.damping for r in fine])
-    phi = np.stack([r.radiation_potential for r in fine])
+    a = np.array([r.added_mass for r in fine])
+    b = np.array([r.damping for r in fine])
+    phi = np.array([r.radiation_potential for r in fine])
     dr = None
     scat = {}
     if drift:
-        dr = np.stack([np.stack([r.drift.radiation_tau0, r.drift.radiation_potential_tau0, r.drift.radiation_tau1])
+        dr = np.array([[r.drift.radiation_tau0, r.drift.radiation_potential_tau0, r.drift.radiation_tau1]
                        for r in fine])
         parts = [scattering_parts(r, w) if wv is not None else None for r, w, wv in zip(fine, omegas, wave_sets)]
         if sc is not None:
             coarse = sc.solve_frequencies(omegas, waves=wave_sets, drift=True, wave_potentials=False)
-            dr_c = np.stack([np.stack([rc.drift.radiation_tau0, rc.drift.radiation_potential_tau0,
-                                       rc.drift.radiation_tau1]) for rc in coarse])
+            dr_c = np.array([[rc.drift.radiation_tau0, rc.drift.radiation_potential_tau0, rc.drift.radiation_tau1]
+                             for rc in coarse])
             dr = richardson(dr, dr_c, s.panels.n, sc.panels.n)
             for k, rc in enumerate(coarse):
                 if parts[k] is not None:

@@ -186,13 +186,13 @@ def _solve_section(args):
         sc = SectionSolver(contour, n_panels=n_c, rho=rho, g=g, roll_centre_z=roll_centre_z)
     # all grid frequencies of the section at once (SectionSolver.solve_frequencies: the same equations as solve)
     fine = s.solve_frequencies(omegas, drift=drift)
-    a = np.stack([r.added_mass for r in fine])
-    b = np.stack([r.damping for r in fine])
-    phi = np.stack([r.radiation_potential for r in fine])
+    a = np.array([r.added_mass for r in fine])
+    b = np.array([r.damping for r in fine])
+    phi = np.array([r.radiation_potential for r in fine])
     dr = None
     if drift:  # c_tau0 (force), c_tau0 (potential), c_tau1
-        drift_parts = lambda results: np.stack([np.stack([r.drift.radiation_tau0, r.drift.radiation_potential_tau0,
-                                                          r.drift.radiation_tau1]) for r in results])
+        drift_parts = lambda results: np.array([[r.drift.radiation_tau0, r.drift.radiation_potential_tau0,
+                                                  r.drift.radiation_tau1] for r in results])
         dr = drift_parts(fine)
         if sc is not None:  # the O(tau) parts converge like n^-2: Richardson from n and n/1.5 panels
             dr = richardson(dr, drift_parts(sc.solve_frequencies(omegas, drift=True)), s.panels.n, sc.panels.n)
