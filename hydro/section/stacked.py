@@ -32,14 +32,10 @@ from hydro.section.green import (drift_influence_from_nodes, green_wave_at_nodes
 __all__ = ["solve_stack"]
 
 
-
 class _Asymmetric:
     """Panel vectors and row vectors as one block (all panels, all field rows)."""
 
     n_parts = 1
-
-    def __init__(self, n_panels: int):
-        self.n_cols = n_panels
 
     def pair(self, M):
         return (M,)
@@ -71,7 +67,6 @@ class _Symmetric:
     def __init__(self, n_panels: int):
         h = n_panels // 2
         self.h = h
-        self.n_cols = h
         self.mirror = np.arange(2 * h - 1, h - 1, -1)  # panels n-1 ... h: mirror images of panels 0 ... h-1
 
     def pair(self, M):
@@ -155,7 +150,7 @@ def _geometry(solver) -> dict:
         nodes = contour_node_values(solver.panels, np.eye(n_panels))
         ds_matrix = (nodes[1:] - nodes[:-1]) / L[:, None]
         solver._stack_geometry = dict(
-            ops=_Symmetric(n_panels) if solver.symmetric else _Asymmetric(n_panels),
+            ops=_Symmetric(n_panels) if solver.symmetric else _Asymmetric(),
             n_body=solver._n_body_rows,
             offsets=offsets,
             G_rank=solver._G_rank[:rows], D_rank=solver._D_rank[:rows],
