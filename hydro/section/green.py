@@ -61,18 +61,18 @@ def wave_function_S(Z: np.ndarray) -> np.ndarray:
 
     On Im Z = 0, S = -e^{-Z} Ei(Z) (real). S'(Z) = -S(Z) - 1/Z.
     """
-    Z = np.asarray(Z, dtype=complex)
-    return _wave_function_S(Z, np.exp(-Z))
+    u = -np.asarray(Z, dtype=complex)
+    return _wave_function_S(u, np.exp(u))
 
 
-def _wave_function_S(Z: np.ndarray, emZ: np.ndarray) -> np.ndarray:
-    """``wave_function_S`` with e^{-Z} given."""
-    u = -Z
+def _wave_function_S(u: np.ndarray, eu: np.ndarray) -> np.ndarray:
+    """``wave_function_S`` from u = -Z and e^u = e^{-Z}."""
     upper = u.imag >= 0.0
     # evaluate E = e^u E1(u) on the upper side when Im u == 0 (signed zero +0)
-    u_eval = np.where(u.imag == 0.0, u.real + 0.0j, u)
+    on_axis = u.imag == 0.0
+    u_eval = np.where(on_axis, u.real + 0.0j, u) if on_axis.any() else u
     E = _exp1_scaled(u_eval)
-    return E + np.where(upper, 1j * np.pi, -1j * np.pi) * emZ
+    return E + np.where(upper, 1j * np.pi, -1j * np.pi) * eu
 
 
 def _rankine_log_ratio(y, z, eta, zeta):
@@ -278,10 +278,11 @@ def node_values_from_offsets(offsets: np.ndarray, K) -> NodeValues:
     there: at small K the wave part of G is (S + ln Z)/pi differenced along the panel and divided by K, so a
     one-ulp change of ln Z moves G by ~1e-12 relative at the lowest grid frequencies."""
     Zn = K * offsets
-    emZ = np.exp(-Zn)
+    u = -Zn
+    emZ = np.exp(u)
     with np.errstate(divide="ignore", invalid="ignore"):
         logZ = np.log(Zn)
-    S = _wave_function_S(Zn, emZ)
+    S = _wave_function_S(u, emZ)
     return NodeValues(K if isinstance(K, np.ndarray) else float(K), Zn, S, logZ, emZ)
 
 
