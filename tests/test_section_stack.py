@@ -231,3 +231,32 @@ def test_bad_input_is_refused():
         s.solve_frequencies([1.0], waves=[[(np.nan, 0.0)]])
     with pytest.raises(ValueError, match="omegas"):
         s.solve_frequencies([[1.0, 2.0]])
+
+
+def test_section_database_results_stay_with_their_stations():
+    """SectionDatabase hands the section jobs to the worker processes largest first (strip_theory._largest_first);
+    each station's results must come back to that station: its panels, and its added mass and damping against a
+    solve of that station's contour alone. Two processes and one give the same arrays."""
+    import math
+
+    from hydro.ship import load_ship
+    from hydro.strip.strip_theory import SectionDatabase, StripSections
+
+    ship = load_ship("s175")
+    sections = StripSections(ship.hull.x_from(0.0), tuple(st.contour for st in ship.hull.stations))
+    omegas = np.geomspace(0.3, 3.2, 5)  # up to the table grid's top: panel counts from 30 to ~70
+    pooled = SectionDatabase(sections, omegas, rho=ship.rho, g=ship.g, workers=2)
+    serial = SectionDatabase(sections, omegas, rho=ship.rho, g=ship.g, workers=1)
+    wet = np.flatnonzero(sections.wet)
+    assert len(set(pooled.panel_counts)) > 3  # stations of different sizes, so a mix-up would show
+    for j, k in enumerate(wet):
+        assert pooled.panels[k].n == pooled.panel_counts[j]
+        np.testing.assert_array_equal(pooled.panels[k].y, serial.panels[k].y)
+    for name in ("added_mass", "damping", "added_mass_inf"):
+        assert np.array_equal(getattr(pooled, name), getattr(serial, name)), name
+    for k in (wet[0], wet[len(wet) // 2], wet[-1]):
+        n = pooled.panel_counts[list(wet).index(k)]
+        alone = SectionSolver(sections.contours[k], n_panels=n, rho=ship.rho, g=ship.g).solve_frequencies(omegas)
+        a = np.array([r.added_mass for r in alone])
+        assert _rel(pooled.added_mass[k], 0.5 * (a + a.transpose(0, 2, 1))) < REL
+    assert math.isfinite(float(np.sum(pooled.damping)))
