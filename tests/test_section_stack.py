@@ -234,9 +234,9 @@ def test_bad_input_is_refused():
 
 
 def test_section_database_results_stay_with_their_stations():
-    """SectionDatabase hands the section jobs to the worker processes largest first (strip_theory._largest_first);
-    each station's results must come back to that station: its panels, and its added mass and damping against a
-    solve of that station's contour alone. Two processes and one give the same arrays."""
+    """The section database's pass in worker processes (the stacked solve in each): each station's results come
+    back to that station (its panels, its added mass against a solve of that station's contour alone), and two
+    processes give the same arrays as one."""
     from hydro.ship import load_ship
     from hydro.strip.strip_theory import SectionDatabase, StripSections
 

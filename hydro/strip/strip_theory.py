@@ -200,17 +200,6 @@ def _solve_section(args):
     return a, b, phi, a_inf, s.panels, dr
 
 
-def _largest_first(fn, jobs, workers):
-    """parallel_map of the section jobs (args[1] = panel count), handed out largest first so that the workers finish
-    together (the work per section grows with its panel count; a small job last leaves a short tail), results in the
-    order of the jobs."""
-    order = sorted(range(len(jobs)), key=lambda i: -jobs[i][1])
-    out = [None] * len(jobs)
-    for i, r in zip(order, parallel_map(fn, [jobs[i] for i in order], workers)):
-        out[i] = r
-    return out
-
-
 @dataclass
 class SectionDatabase:
     """Zero-speed 2D results of every wet station on a grid of frequencies, interpolated (cubic splines) between.
@@ -250,13 +239,13 @@ class SectionDatabase:
         if self.drift and self.scattering_waves:
             from hydro.strip import kernels
 
-            both = _largest_first(kernels.solve_section_with_scattering,
-                                  [j + (self.scattering_waves,) for j in jobs], workers)
+            both = parallel_map(kernels.solve_section_with_scattering,
+                                [j + (self.scattering_waves,) for j in jobs], workers)
             results = [r for r, _ in both]
             self.scattering_store = {int(k): {kk: (w, parts, kernels.make_lookup(w)) for kk, (w, parts) in sc.items()}
                                      for k, (_, sc) in zip(wet, both)}
         else:
-            results = _largest_first(_solve_section, jobs, workers)
+            results = parallel_map(_solve_section, jobs, workers)
         ns = self.sections.x.size
         nw = self.omegas.size
         self.added_mass = np.zeros((ns, nw, 3, 3))
