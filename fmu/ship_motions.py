@@ -452,11 +452,10 @@ class ShipMotions(Fmi2Slave):
                 if not 0.0 < rpm0 <= nmax:
                     raise _Refused(f"shaft_speed0 = {rpm0!r} rpm is outside (0, {nmax!r}] rpm (the initial shaft "
                                    f"speed of a straight run ahead; modelDescription.xml min/max, min exclusive)")
-                # every table speed's fluid-memory fit (cached per table content, shared by the instances), in the
-                # host's process: an FMU starts no processes of its own
+                # every table speed's fluid-memory fit (cached per table content, shared by the instances)
                 self._sim = _COUPLED.SteeredShipSimulation.from_file(
-                    self._table, coefficients=self._steering["coefficients"], fit_workers=1, dt=dt,
-                    heading_deg=heading0, rpm=rpm0, north=north0, east=east0, on_warning=self._library_warning)
+                    self._table, coefficients=self._steering["coefficients"], dt=dt, heading_deg=heading0,
+                    rpm=rpm0, north=north0, east=east0, on_warning=self._library_warning)
         except ValueError as exc:  # hydro.timedomain.InputError, hydro.manoeuvring.CoefficientError
             text = str(exc)
             if int(mode) == 1 and "rpm" in text:   # the library's name of the initial shaft speed

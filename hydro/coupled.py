@@ -133,9 +133,9 @@ class SteeredShipSimulation:
         coefficient set: by default the one the table's ship file names ([manoeuvring]; without one the built-in
         container_son_nomoto with the ship's loading). coefficients: a built-in name, a TOML path or a
         ManoeuvringCoefficients; loading: "ship" (mass, GM, kxx, kzz of the table's ship, the hydrodynamic
-        derivatives as given) or "source" (the set's own loading); fit_workers: processes for the speeds' memory
-        fits (hydro.timedomain.simulation.load_model_data_all; default the cores, 1 in this process)."""
-        data = load_model_data_all(path, r2_target=r2_target, workers=fit_workers)  # fits in parallel processes
+        derivatives as given) or "source" (the set's own loading); fit_workers: threads for the speeds' memory
+        fits (hydro.timedomain.simulation.load_model_data_all; default the cores, 1: one after the other)."""
+        data = load_model_data_all(path, r2_target=r2_target, workers=fit_workers)  # fits in parallel threads
         meta = data[0].tables.metadata["ship"]
         named = meta.get("manoeuvring") or {}
         coefficients = coefficients if coefficients is not None else named.get("coefficients", "container_son_nomoto")

@@ -360,9 +360,9 @@ def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_s
     assert np.all(np.abs(a - b).max(axis=0) <= 1e-9 * scale), np.abs(a - b).max(axis=0) / scale
 
 
-def test_the_speeds_memory_fits_in_worker_processes_equal_the_fits_here(multi_speed_path):
-    """load_model_data_all: the fits of the table's speeds computed in two spawned processes are the fits of this
-    process (the same code on the same table: equal to rounding)."""
+def test_the_speeds_memory_fits_in_threads_equal_the_fits_one_by_one(multi_speed_path):
+    """load_model_data_all: the fits of the table's speeds computed in two threads (one BLAS thread) are the fits
+    of load_model_data one by one (the same code on the same table: equal to rounding)."""
     from hydro.timedomain import simulation as S
 
     here = [S.load_model_data(multi_speed_path, fn_index=k).memory for k in range(3)]

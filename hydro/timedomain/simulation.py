@@ -117,44 +117,33 @@ def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) ->
     return data
 
 
-def _fit_memory_task(path: str, fn_index: int, r2_target: float) -> MemoryModel:
-    """The memory fit of one table speed in a worker process, with one BLAS thread (load_model_data_all)."""
-    from threadpoolctl import threadpool_limits
-
-    from hydro.tables.table import load_tables
-
-    with threadpool_limits(limits=1, user_api="blas"):
-        return MemoryModel.from_tables(load_tables(path), fn_index=fn_index, r2_target=r2_target)
-
-
 def load_model_data_all(path: str, r2_target: float = 0.99999, workers: int | None = None) -> list:
     """load_model_data for every Froude number of a table (a steered ship's speeds): the fits not yet cached are
-    computed in up to `workers` processes (default: the machine's cores, at most the number of fits; 1: here),
-    each the same fit as in this process, and cached here; if worker processes cannot be started, here."""
+    computed in up to `workers` threads (default: the machine's cores, at most the number of fits; 1: one after the
+    other), each the same fit as load_model_data's, with one BLAS thread while they run (the fits' large array
+    operations release the GIL: ~1.5x on two cores), and cached."""
     from hydro.tables.table import load_tables, read_table_file
 
     blob = read_table_file(path)
     digest = hashlib.sha256(blob).hexdigest()
-    n = load_tables(path, data=blob).fn.size
-    missing = [k for k in range(n) if (digest, k, float(r2_target)) not in _CACHE]
+    tables = load_tables(path, data=blob)
+    missing = [k for k in range(tables.fn.size) if (digest, k, float(r2_target)) not in _CACHE]
     workers = min(len(missing), os.cpu_count() or 1) if workers is None else min(int(workers), len(missing))
     if workers > 1:
         import concurrent.futures
-        import multiprocessing
 
-        ctx = multiprocessing.get_context("spawn")  # no fork of a process that may run threads (ROS, Dask)
-        try:
-            with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-                fits = list(pool.map(_fit_memory_task, [path] * len(missing), missing,
-                                     [float(r2_target)] * len(missing)))
-        except (OSError, RuntimeError, concurrent.futures.process.BrokenProcessPool):
-            fits = None   # no worker processes here (e.g. an embedded interpreter): the fits below, in this process
-        if fits is not None:
-            tables = load_tables(path, data=blob)
-            with _CACHE_LOCK:
-                for k, memory in zip(missing, fits):
-                    _CACHE.setdefault((digest, k, float(r2_target)), _ModelData(tables, memory))
-    return [load_model_data(path, fn_index=k, r2_target=r2_target) for k in range(n)]
+        from threadpoolctl import threadpool_limits
+
+        def fit(k):
+            return MemoryModel.from_tables(tables, fn_index=k, r2_target=r2_target)
+
+        with threadpool_limits(limits=1, user_api="blas"), \
+                concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
+            fits = list(pool.map(fit, missing))
+        with _CACHE_LOCK:
+            for k, memory in zip(missing, fits):
+                _CACHE.setdefault((digest, k, float(r2_target)), _ModelData(tables, memory))
+    return [load_model_data(path, fn_index=k, r2_target=r2_target) for k in range(tables.fn.size)]
 
 
 def check_wave_spec(tables, spec, t_ramp: float = 0.0, t_start: float = 0.0):
