@@ -1,5 +1,7 @@
 """Test-session settings: single-threaded BLAS (the matrices here are small; OpenBLAS threads cost more than they
-save and make timings erratic on the 2-core machine)."""
+save and make timings erratic on the 2-core machine), and one folder of memory fits for the whole run
+($HYDRO_MEMORY_CACHE, hydro.timedomain.simulation.load_model_data): the processes the tests start (CLI, ROS nodes,
+FMU hosts, the README example) and the test workers fit each table once between them."""
 
 import os
 
@@ -8,9 +10,30 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 import math
+import shutil
+import tempfile
 
 import numpy as np
 import pytest
+
+_MEMORY_CACHE_ENV = "HYDRO_MEMORY_CACHE"  # hydro.timedomain.simulation.MEMORY_CACHE_ENV (not imported here: the
+#                                           variable must be set before the test workers start)
+
+
+def pytest_configure(config):
+    """The first process of the run (the only one, or the controller of the test workers, which inherit its
+    environment) makes a fresh folder of memory fits, removed at the end; a folder given by the caller is kept."""
+    if not os.environ.get(_MEMORY_CACHE_ENV) and not hasattr(config, "workerinput"):
+        folder = tempfile.mkdtemp(prefix="hydro-memory-fits-")
+        os.environ[_MEMORY_CACHE_ENV] = folder
+        config._hydro_memory_fits = folder
+
+
+def pytest_unconfigure(config):
+    folder = getattr(config, "_hydro_memory_fits", None)
+    if folder:
+        shutil.rmtree(folder, ignore_errors=True)
+        os.environ.pop(_MEMORY_CACHE_ENV, None)
 
 
 #: the wave lengths (over L) of the small test tables: 9 frequencies from 0.4 to 3.0 L

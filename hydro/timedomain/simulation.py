@@ -89,11 +89,85 @@ class _ModelData:
 _CACHE: dict = {}
 _CACHE_LOCK = threading.Lock()
 
+#: environment variable naming a directory where load_model_data keeps its memory fits for other processes
+#: (opt-in; unset: the fits are kept in the process only)
+MEMORY_CACHE_ENV = "HYDRO_MEMORY_CACHE"
+_MEMORY_ARRAYS = ("A_inf", "B_inf", "C_speed", "Ar", "Br", "Cr")
+
+
+def _fit_code_fingerprint() -> str:
+    """sha256 of the source of the fitting code (hydro/timedomain/memory/ and model.py): a fit kept on disk by
+    another version of that code is never used."""
+    global _FIT_CODE
+    if _FIT_CODE is None:
+        import pathlib
+
+        here = pathlib.Path(__file__).resolve().parent
+        h = hashlib.sha256()
+        for f in sorted((here / "memory").glob("*.py")) + [here / "model.py"]:
+            h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+        _FIT_CODE = h.hexdigest()
+    return _FIT_CODE
+
+
+_FIT_CODE = None
+
+
+def _disk_cache_file(key):
+    """The file of a fit in the directory named by $HYDRO_MEMORY_CACHE, or None if the variable is unset or empty."""
+    import os
+
+    folder = os.environ.get(MEMORY_CACHE_ENV, "")
+    if not folder:
+        return None
+    table_sha, fn_index, r2_target = key
+    name = hashlib.sha256(f"{table_sha} {fn_index} {r2_target!r} {_fit_code_fingerprint()}".encode()).hexdigest()
+    return os.path.join(folder, f"memory-{name}.npz")
+
+
+def _read_fit(path):
+    """The MemoryModel kept in a cache file, or None if there is none or it cannot be read (then it is refitted)."""
+    import json
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: np.array(z[k], dtype=float) for k in _MEMORY_ARRAYS}
+            report = [tuple(row) for row in json.loads(str(z["report"]))]
+    except (OSError, EOFError, zipfile.BadZipFile, KeyError, ValueError, TypeError):
+        return None
+    return MemoryModel(**arrays, report=report)
+
+
+def _write_fit(path, memory):
+    """Keep a fit for other processes: written to a temporary file in the same folder and renamed into place (a
+    reader sees the whole file or none); a folder that cannot be written is not an error (the fit is just not kept)."""
+    import json
+    import os
+    import tempfile
+
+    report = [[str(name), int(order), float(r2r), float(r2i), float(r2k), None if passive is None else bool(passive)]
+              for name, order, r2r, r2i, r2k, passive in memory.report]
+    try:
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **{k: getattr(memory, k) for k in _MEMORY_ARRAYS}, report=np.array(json.dumps(report)))
+            os.replace(tmp, path)
+        except BaseException:
+            os.unlink(tmp)
+            raise
+    except OSError:
+        pass
+
 
 def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) -> _ModelData:
     """The tables of a file and the fluid-memory fit to them, cached per (file content, fn, target): every user in
     the process shares one fit - FMU instances (each host extracts its FMU, table included, to a folder of its own),
-    resets, node restarts, the CLI. Raises hydro.tables.table.TableError for a missing or malformed file."""
+    resets, node restarts, the CLI. With $HYDRO_MEMORY_CACHE naming a directory, the fit is also kept there for
+    other processes, keyed on the same triple and on the fitting code (hydro/timedomain/memory/, model.py).
+    Raises hydro.tables.table.TableError for a missing or malformed file."""
     from hydro.tables.table import load_tables, read_table_file
 
     blob = read_table_file(path)  # a regular file of bounded size, read once (a FIFO or /dev/zero is refused)
@@ -104,7 +178,13 @@ def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) ->
             tables = load_tables(path, data=blob)
             if not 0 <= fn_index < tables.fn.size:
                 raise InputError(f"fn_index {fn_index} outside the table's {tables.fn.size} Froude number(s)")
-            data = _ModelData(tables, MemoryModel.from_tables(tables, fn_index=fn_index, r2_target=r2_target))
+            cache_file = _disk_cache_file(key)
+            memory = _read_fit(cache_file) if cache_file else None
+            if memory is None:
+                memory = MemoryModel.from_tables(tables, fn_index=fn_index, r2_target=r2_target)
+                if cache_file:
+                    _write_fit(cache_file, memory)
+            data = _ModelData(tables, memory)
             _CACHE[key] = data
     return data
 
