@@ -212,11 +212,8 @@ def test_figures_s175_drift(tmp_path, capsys):
     assert (tmp_path / "fig12_s175_motions.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_simulate_command(tmp_path, capsys):
-    tab = tmp_path / "t.npz"
-    code, _, err = run(["tables", "--heading", "0:180:15", "--wavelength-ratio", "0.5,0.8,1.2,2.0,3.0", "--out",
-                        str(tab), "--roll-damping", "critical"], capsys)
-    assert code == 0, err
+def test_simulate_command(small_table_path, tmp_path, capsys):
+    tab = small_table_path  # the session's S-175 table (Fn 0.15, critical roll damping, 13 headings)
     out = tmp_path / "run.csv"
     code, _, err = run(["simulate", "--tables", str(tab), "--duration", "60", "--dt", "0.1", "--waves",
                         "regular:amp=1,period=14,dir=90", "--drift", "-5", "--out", str(out)], capsys)

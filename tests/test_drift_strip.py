@@ -8,7 +8,7 @@ import pytest
 from hydro.ship import load_ship
 from hydro.strip.seakeeping import Seakeeping
 from hydro.strip.strip_theory import transverse_wave_number
-from hydro.tables.table import TableError, build_tables, load_tables, save_tables
+from hydro.tables.table import TableError, load_tables, save_tables
 
 DRIFTS = (5.0, 0.0, -5.0, -10.0)
 
@@ -116,11 +116,9 @@ def test_o_tau_equals_derivative_of_the_exact_frequency_shift(sk, dm):
     check_frequency_part_of_h_tau(sk, dm, np.array([0.55, 0.8, 1.05]), np.full(3, -0.02))
 
 
-def test_tables_round_trip_and_refuse_corrupt_files(sk, tmp_path):
-    ship = sk.ship
-    omega = _omega(sk, [2.0, 1.0, 0.6])[::-1][::-1]
-    omega = np.sort(omega)
-    t = build_tables(ship, [0.15], omega, [0.0, 90.0], roll_damping="critical", progress=None)
+def test_tables_round_trip_and_refuse_corrupt_files(small_table_arrays, tmp_path):
+    """The session's small S-175 table, straight from build_tables, saved and read back."""
+    t = small_table_arrays
     p = tmp_path / "t.npz"
     save_tables(t, str(p))
     d = load_tables(str(p))

@@ -17,10 +17,6 @@ from hydro.timedomain.simulation import MEMORY_CACHE_ENV, load_model_data
 ARRAYS = ("A_inf", "B_inf", "C_speed", "Ar", "Br", "Cr")
 
 
-def _no_fit(*a, **k):
-    raise AssertionError("the memory was fitted although a kept fit was there")
-
-
 def _same_fit(a, b):
     for name in ARRAYS:
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
@@ -28,18 +24,26 @@ def _same_fit(a, b):
 
 
 def test_a_kept_fit_is_the_fitted_one_and_a_damaged_file_is_refitted(small_table_path, tmp_path, monkeypatch):
+    fitted = load_model_data(small_table_path).memory  # the fit of the session's table (fitted once per run)
+    assert fitted.n_states > 0
+    fits = []
+
+    def fit(cls, tables, **kw):  # stands for the fitting code (its result: the real fit of this table)
+        fits.append(kw)
+        return fitted
+
     folder = tmp_path / "fits"
     monkeypatch.setenv(MEMORY_CACHE_ENV, str(folder))
+    monkeypatch.setattr(MemoryModel, "from_tables", classmethod(fit))
     monkeypatch.setattr(simulation, "_CACHE", {})
-    fitted = load_model_data(small_table_path).memory
+    assert load_model_data(small_table_path).memory is fitted and len(fits) == 1
     files = glob.glob(str(folder / "memory-*.npz"))
-    assert len(files) == 1 and not glob.glob(str(folder / "*.tmp"))
+    assert len(files) == 1 and os.listdir(folder) == [os.path.basename(files[0])]  # no temporary file left
 
     monkeypatch.setattr(simulation, "_CACHE", {})
-    monkeypatch.setattr(MemoryModel, "from_tables", _no_fit)
     kept = load_model_data(small_table_path).memory
+    assert len(fits) == 1 and kept is not fitted
     _same_fit(kept, fitted)
-    assert kept.n_states == fitted.n_states > 0
 
     # another process finds the fit and does not fit again
     code = ("import sys; from hydro.timedomain.model import MemoryModel\n"
@@ -47,25 +51,22 @@ def test_a_kept_fit_is_the_fitted_one_and_a_damaged_file_is_refitted(small_table
             "MemoryModel.from_tables = no_fit\n"
             "from hydro.timedomain.simulation import load_model_data\n"
             "m = load_model_data(sys.argv[1]).memory\n"
-            "print(m.n_states, repr(float(m.Ar.sum())))")
+            "print(m.n_states, repr(float(m.Ar.sum())), repr(float(m.Cr[2].sum())))")
     r = subprocess.run([sys.executable, "-c", code, small_table_path], capture_output=True, text=True,
                        env=dict(os.environ), timeout=300)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.split() == [str(fitted.n_states), repr(float(fitted.Ar.sum()))]
+    assert r.stdout.split() == [str(fitted.n_states), repr(float(fitted.Ar.sum())), repr(float(fitted.Cr[2].sum()))]
 
     # a damaged file (truncated, or not a zip at all) is refitted and written anew
-    monkeypatch.undo()
-    monkeypatch.setenv(MEMORY_CACHE_ENV, str(folder))
     for damage in (open(files[0], "rb").read()[:100], b"not a fit"):
         with open(files[0], "wb") as f:
             f.write(damage)
+        n = len(fits)
+        monkeypatch.setattr(simulation, "_CACHE", {})
+        assert load_model_data(small_table_path).memory is fitted and len(fits) == n + 1
         monkeypatch.setattr(simulation, "_CACHE", {})
         _same_fit(load_model_data(small_table_path).memory, fitted)
-        monkeypatch.setattr(simulation, "_CACHE", {})
-        monkeypatch.setattr(MemoryModel, "from_tables", _no_fit)
-        _same_fit(load_model_data(small_table_path).memory, fitted)
-        monkeypatch.undo()
-        monkeypatch.setenv(MEMORY_CACHE_ENV, str(folder))
+        assert len(fits) == n + 1
 
 
 def test_the_key_holds_content_speed_target_and_fitting_code(tmp_path, monkeypatch):
