@@ -172,3 +172,17 @@ def fmu_path(small_table_path):
             with _into(path) as partial:
                 build_fmu(small_table_path, partial)
     return path
+
+
+#: the test files that take longest (pytest --durations, in that order), run first: the test workers (each file
+#: whole in one of them, --dist loadfile) then end together instead of one waiting for a long file begun last
+LONGEST_FILES = ("test_cli.py", "test_fmu.py", "test_autopilot.py", "test_coupled.py", "test_timedomain.py",
+                 "test_drift_section.py", "test_following_seas.py", "test_fd_td_drift.py", "test_drift_strip.py",
+                 "test_run.py", "test_ros2_node.py", "test_export.py", "test_veres_comparison.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    """The longest files first (LONGEST_FILES), the others after them in their usual order; within a file the
+    order is kept."""
+    rank = {name: k for k, name in enumerate(LONGEST_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
