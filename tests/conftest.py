@@ -66,13 +66,16 @@ def built_once(name):
 
 @contextlib.contextmanager
 def _into(path):
-    """A path of the same file name in a fresh folder beside path, moved to path when the build succeeded (another
-    process never finds a half-written build)."""
-    partial = tempfile.mkdtemp(dir=os.path.dirname(path))
+    """A path of the same file name in a fresh folder beside path; when the build succeeded, the files it wrote
+    there (the build and any files beside it, e.g. the FMU's OSP model description) are moved beside path, the
+    build itself last (another process never finds a half-written build, nor one without its side files)."""
+    folder = os.path.dirname(path)
+    partial = tempfile.mkdtemp(dir=folder)
     target = os.path.join(partial, os.path.basename(path))
     try:
         yield target
-        os.replace(target, path)
+        for name in sorted(os.listdir(partial), key=lambda n: n == os.path.basename(path)):
+            os.replace(os.path.join(partial, name), os.path.join(folder, name))
     finally:
         shutil.rmtree(partial, ignore_errors=True)
 

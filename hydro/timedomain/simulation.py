@@ -96,15 +96,18 @@ _MEMORY_ARRAYS = ("A_inf", "B_inf", "C_speed", "Ar", "Br", "Cr")
 
 
 def _fit_code_fingerprint() -> str:
-    """sha256 of the source of the fitting code (hydro/timedomain/memory/ and model.py): a fit kept on disk by
-    another version of that code is never used."""
+    """sha256 of the fitting code: the source of hydro/timedomain/memory/, model.py and the hydro modules they import
+    (constants, limits), and the numpy and scipy versions. A fit kept on disk by other code is never used."""
     global _FIT_CODE
     if _FIT_CODE is None:
         import pathlib
 
+        import scipy
+
         here = pathlib.Path(__file__).resolve().parent
-        h = hashlib.sha256()
-        for f in sorted((here / "memory").glob("*.py")) + [here / "model.py"]:
+        h = hashlib.sha256(f"numpy {np.__version__} scipy {scipy.__version__}".encode())
+        for f in (sorted((here / "memory").glob("*.py")) + [here / "model.py", here.parent / "constants.py",
+                                                             here.parent / "limits.py"]):
             h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
         _FIT_CODE = h.hexdigest()
     return _FIT_CODE
