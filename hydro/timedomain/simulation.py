@@ -189,22 +189,27 @@ def load_model_data(path: str, fn_index: int = 0, r2_target: float = 0.99999) ->
             tables = load_tables(path, data=blob)
             if not 0 <= fn_index < tables.fn.size:
                 raise InputError(f"fn_index {fn_index} outside the table's {tables.fn.size} Froude number(s)")
-            cache_file = _disk_cache_file(key)
-            memory = _read_fit(cache_file) if cache_file else None
-            if memory is None:
-                memory = MemoryModel.from_tables(tables, fn_index=fn_index, r2_target=r2_target)
-                if cache_file:
-                    _write_fit(cache_file, memory)
-            data = _ModelData(tables, memory)
-            _CACHE[key] = data
+            data = _CACHE[key] = _ModelData(tables, _kept_or_fitted(tables, key))
     return data
+
+
+def _kept_or_fitted(tables, key) -> MemoryModel:
+    """The memory fit of key = (table sha256, fn_index, r2_target): the one kept in $HYDRO_MEMORY_CACHE if there is
+    one, else fitted (and kept there when the variable is set)."""
+    cache_file = _disk_cache_file(key)
+    memory = _read_fit(cache_file) if cache_file else None
+    if memory is None:
+        memory = MemoryModel.from_tables(tables, fn_index=key[1], r2_target=key[2])
+        if cache_file:
+            _write_fit(cache_file, memory)
+    return memory
 
 
 def load_model_data_all(path: str, r2_target: float = 0.99999, workers: int | None = None) -> list:
     """load_model_data for every Froude number of a table (a steered ship's speeds): the fits not yet cached are
     computed in up to `workers` threads (default: the machine's cores, at most the number of fits; 1: one after the
-    other), each the same fit as load_model_data's, with one BLAS thread while they run (the fits' large array
-    operations release the GIL: ~1.5x on two cores), and cached."""
+    other), each the same fit as load_model_data's (or the one kept in $HYDRO_MEMORY_CACHE), with one BLAS thread
+    while they run (the fits' large array operations release the GIL: ~1.5x on two cores), and cached."""
     from hydro.tables.table import load_tables, read_table_file
 
     blob = read_table_file(path)
@@ -218,7 +223,7 @@ def load_model_data_all(path: str, r2_target: float = 0.99999, workers: int | No
         from threadpoolctl import threadpool_limits
 
         def fit(k):
-            return MemoryModel.from_tables(tables, fn_index=k, r2_target=r2_target)
+            return _kept_or_fitted(tables, (digest, k, float(r2_target)))
 
         with threadpool_limits(limits=1, user_api="blas"), \
                 concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
