@@ -5,7 +5,7 @@ case, and the reproducers of what they found as regression tests.
 Each surface asserts: no exception escaping or caught by a callback's guard, no hang, no NaN after an accepted
 input, a refusal through the node's channel naming the input (tests/fuzz_node.py defines the outcomes), the last
 good state kept. bench/fuzz_report.py --node prints the same tally for docs/robustness.md. ROS domain of this
-file: 91 (localhost-only discovery).
+file: 91, and 92 for the real-DDS test (localhost-only discovery).
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ import fuzz_node as fn  # noqa: E402
 from ros2_node.node import NodeConfigError, ShipMotionNode, init_context  # noqa: E402
 
 DOMAIN = 91
+DDS_DOMAIN = 92  # the real-DDS test: apart from the in-process fuzz nodes of DOMAIN, whose events are on the wire
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -221,7 +222,7 @@ def test_bad_messages_from_another_node_leave_the_poses_finite(small_table_path,
 
     from ros2_node.node import EVENTS_QOS
 
-    node_ctx, test_ctx = init_context(DOMAIN), init_context(DOMAIN)
+    node_ctx, test_ctx = init_context(DDS_DOMAIN), init_context(DDS_DOMAIN)
     node = ShipMotionNode(context=node_ctx, parameter_overrides=[
         Parameter("tables", value=small_table_path), Parameter("mcap_path", value=str(tmp_path / "dds.mcap")),
         Parameter("faster_than_real_time", value=True), Parameter("realtime_factor", value=1.0),
