@@ -278,9 +278,10 @@ class SteeredShipSimulation:
             self._apply_course()
             self._step_manoeuvring(h)
             t_next = self.t + h if t_end - (self.t + h) > 1e-9 else t_end
-            together = abs(h - self.dt) <= 1e-9 and all(s._fade_end is None for s in self.wave_models) \
-                and self._stack.step(t_next)
-            if not together:  # a ramp or fade running, or a partial step: each model by itself
+            if abs(h - self.dt) <= 1e-9:
+                h = self.dt
+            together = all(s._fade_end is None for s in self.wave_models) and self._stack.step(t_next, h)
+            if not together:  # a cross-fade running: each model by itself
                 for s in self.wave_models:
                     s.advance_to(t_next, outputs=False)
             self.t = t_next

@@ -331,24 +331,26 @@ def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_s
     """hydro.timedomain.stack: one step of all table speeds at once is each model's own step (to rounding), through
     a hard turn in a short-crested sea (heading through several cells of the table's chi grid, the drift and the
     speed changing, the lateral-current correction re-discretised), the sea's ramp, a cross-fade to another sea
-    (each model by itself until it ends) and a rudder reversal."""
+    (each model by itself until it ends), a rudder reversal and communication steps that are not whole steps."""
     from hydro.timedomain.simulation import IrregularSeaSpec
 
     sims = [SteeredShipSimulation.from_file(multi_speed_path, dt=0.1) for _ in range(2)]
-    sims[1]._stack.step = lambda t_new=None: False            # the reference: every model by itself
+    sims[1]._stack.step = lambda t_new=None, h=None: False    # the reference: every model by itself
     for sim in sims:
         sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=250.0, n_frequencies=24, n_directions=5,
                                        spreading_s=2.0, seed=3), ramp_s=5.0)
         sim.set_rudder(math.radians(35.0))
     rows = [[], []]
-    for k in range(1, 1201):
+    # steps of dt = 0.1 s, then 0.03-s targets (partial steps of 0.03 and 0.01 s: their own step matrices)
+    times = np.concatenate([0.1 * np.arange(1, 1001), 100.0 + 0.03 * np.arange(1, 401)])
+    for k, t in enumerate(times, start=1):
         for sim, r in zip(sims, rows):
             if k == 700:
                 sim.set_rudder(math.radians(-35.0))
             if k == 400:                                          # a cross-fade to another sea (models by themselves)
                 sim.set_waves(IrregularSeaSpec(hs=2.0, tp=8.0, direction_deg=200.0, n_frequencies=20, seed=4),
                               ramp_s=5.0)
-            o = sim.advance_to(0.1 * k)
+            o = sim.advance_to(float(t))
             r.append([o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.v, o.w, o.p, o.q, o.r, o.wave_elevation,
                       *sim.imu().linear_acceleration])
     a, b = np.array(rows[0]), np.array(rows[1])

@@ -468,16 +468,23 @@ class ShipMotionModel:
             self._advance(self.dt, self.Phi, self.G0, self.G1)
         h = t_end - self.t
         if h > tol * max(1.0, abs(t_end)):
-            key = round(h, 12)
-            mats = self._partial.get(key)
-            if mats is None:
-                if len(self._partial) > 64:  # bounded cache: variable step sizes of an adaptive master
-                    self._partial.clear()
-                mats = self._partial[key] = foh_discretisation(self._Ac, self._Bc, h)
-            self._advance(h, *mats)
+            self._advance(h, *self.step_matrices(h))
         if abs(self.t - t_end) <= tol * max(1.0, abs(t_end)):
             self.t = float(t_end)  # no drift of the clock by rounding of the step sums
         return self.outputs() if outputs else None
+
+    def step_matrices(self, h: float):
+        """(Phi, G0, G1) of a step of h seconds: dt's, or the exact first-order hold of h cached per step length
+        (at most 65 lengths: variable step sizes of an adaptive master)."""
+        if h == self.dt:
+            return self.Phi, self.G0, self.G1
+        key = round(h, 12)
+        mats = self._partial.get(key)
+        if mats is None:
+            if len(self._partial) > 64:
+                self._partial.clear()
+            mats = self._partial[key] = foh_discretisation(self._Ac, self._Bc, h)
+        return mats
 
     def _advance(self, h, Phi, G0, G1):
         if Phi is self.Phi and self._advance_steady():

@@ -23,7 +23,8 @@ models is the step of each model (ShipMotionModel._advance, first-order hold), c
 
 The result equals each model's own step to rounding (tests/test_coupled.py). Each step writes back every model's
 state, previous force, phases, time and position, so the models can go on by themselves at any time (ramps and
-cross-fades of the sea state, steps shorter than dt, block runs): `step` returns False, doing nothing, when the
+cross-fades of the sea state, block runs): `step` (of dt, or of any length h: the models' step_matrices(h)) returns
+False, doing nothing, when the
 models are not in step (different times, or a sea state on some only). A ramp of the sea state is stepped together
 (the gains of model 0 at the new time); the caller keeps cross-fades, whose end replaces the components, to the
 models themselves (hydro.coupled).
@@ -59,27 +60,35 @@ class ModelStack:
 
     # ------------------------------------------------------------------ course
     def set_course(self, heading_rad: float, drift: Drift, speed: float, v0_tolerance: float = 0.0):
-        """The same checked mean course for every model (ShipMotionModel.set_checked_course)."""
+        """The same checked mean course for every model (ShipMotionModel.set_checked_course), re-discretising at most
+        one model per call (the first whose V0 has moved by more than v0_tolerance; the others at the next calls):
+        one matrix exponential per step instead of K at once, so a step's cost has no K-fold spike. A model's V0
+        correction therefore lags by at most K - 1 steps beyond the tolerance."""
+        done = False
         for m in self.models:
-            m.set_checked_course(heading_rad, drift, speed, v0_tolerance)
+            before = m.Phi
+            m.set_checked_course(heading_rad, drift, speed, math.inf if done else v0_tolerance)
+            done = done or m.Phi is not before
+
 
     # ------------------------------------------------------------------ cached matrices
-    def _system(self):
-        """[Phi | G0 | G1] of every model, padded to the largest order: (K, n, n + 10); rebuilt when a model was
-        re-discretised."""
-        key = tuple(id(m.Phi) for m in self.models)
+    def _system(self, h: float):
+        """[Phi | G0 | G1] of a step of h of every model (ShipMotionModel.step_matrices), padded to the largest
+        order: (K, n, n + 10); rebuilt when a model was re-discretised or h changed."""
+        mats = [m.step_matrices(h) for m in self.models]
+        key = tuple(id(M[0]) for M in mats)
         if self._system_key != key:
-            n = max(m.Phi.shape[0] for m in self.models)
+            n = max(M[0].shape[0] for M in mats)
             W = np.zeros((len(self.models), n, n + 10))
-            for k, m in enumerate(self.models):
-                nk = m.Phi.shape[0]
-                W[k, :nk, :nk] = m.Phi
-                W[k, :nk, n:n + 5] = m.G0
-                W[k, :nk, n + 5:] = m.G1
+            for k, (Phi, G0, G1) in enumerate(mats):
+                nk = Phi.shape[0]
+                W[k, :nk, :nk] = Phi
+                W[k, :nk, n:n + 5] = G0
+                W[k, :nk, n + 5:] = G1
             self._W, self._n = W, n
             self._X = np.zeros((len(self.models), n + 10))
             self._system_key = key
-            self._system_refs = [m.Phi for m in self.models]  # keeps the ids in the key unique
+            self._system_refs = mats  # keeps the ids in the key unique
         return self._W
 
     def _sea(self):
@@ -109,16 +118,16 @@ class ModelStack:
         calm = m0._components is None
         return all(m.t == m0.t and (m._components is None) == calm for m in self.models)
 
-    def step(self, t_new: float | None = None) -> bool:
-        """One step of dt of every model (to t_new, default t + dt); False (nothing done) when they must step by
-        themselves (see steppable)."""
+    def step(self, t_new: float | None = None, h: float | None = None) -> bool:
+        """One step of h (default dt) of every model, to t_new (default t + h); False (nothing done) when they must
+        step by themselves (see steppable)."""
         if not self.steppable():
             return False
         ms = self.models
         m0 = ms[0]
-        h = self.dt
+        h = self.dt if h is None else h
         t_new = m0.t + h if t_new is None else t_new
-        W = self._system()
+        W = self._system(h)
         FF = self._sea()
         vn, ve = m0._course_velocity()
         K = len(ms)
