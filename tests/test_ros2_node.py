@@ -147,16 +147,17 @@ def _enu_vec(e):
     return np.array([*e.position, *e.orientation, *e.linear_velocity, *e.angular_velocity])
 
 
-def native_run(tables, events, k_last, skip_apply=()):
+def native_run(tables, events, k_last, skip_apply=(), calm=False):
     """The node's stepping (ros2_node.node.ShipMotionNode.tick) with a native ShipSimulation: every grid point up
     to k_last, the inputs announced on ~/events applied at their tick. Returns {k: ENU state vector (13,)} and the
     wave elevations and the IMU outputs (hydro.simulation.ImuOutputs) per k. skip_apply: input names to ignore
-    (counterfactual runs)."""
+    (counterfactual runs); calm: no sea state at all (the mean course alone)."""
     start = next(e for e in events if e["event"] == "start")
     rate = start["rate_hz"]
     sim = ShipSimulation.from_file(tables, dt=start["dt"], heading_deg=start["heading_deg"],
                                    beta0_deg=start["drift_deg"])
-    sim.set_waves(spec_from_json(start["waves"]), ramp_s=start["ramp_s"])
+    if not calm:
+        sim.set_waves(spec_from_json(start["waves"]), ramp_s=start["ramp_s"])
     applies = {e["k"]: e for e in events if e["event"] == "apply"}
     heading, yaw_rate, target = start["heading_deg"], 0.0, None
     max_step = start["max_turn_rate_deg_s"] / rate            # [deg per grid interval]
@@ -171,7 +172,7 @@ def native_run(tables, events, k_last, skip_apply=()):
         imu[j] = sim.imu(turn_rate=-turn)
         ev = applies.get(j)
         if ev is not None:
-            if "waves" in ev and "waves" not in skip_apply:
+            if "waves" in ev and "waves" not in skip_apply and not calm:
                 sim.set_waves(spec_from_json(ev["waves"]), ramp_s=ev["ramp_s"])
             if "drift_deg" in ev and "drift" not in skip_apply:
                 sim.set_drift(ev["drift_deg"])
@@ -323,21 +324,25 @@ def test_pose_matches_the_native_model_with_the_same_inputs(scenario):
     assert dz > 1e3 * TOL
     # the turn: ENU yaw rate 0.02 rad/s turns the heading to port, i.e. the ENU yaw increases; then heading_deg 20
     # (from about 356.6 deg: to starboard, the shorter way) at the maximum turn rate, 3 deg/s
-    def yaw_of(ks):
-        return np.unwrap([math.atan2(2 * (q[6] * q[5] + q[3] * q[4]), 1 - 2 * (q[4] ** 2 + q[5] ** 2))
-                          for q in (_enu_of(rx[k]) for k in ks)])
+    def yaw_of(poses):
+        return np.unwrap([math.atan2(2 * (q[6] * q[5] + q[3] * q[4]), 1 - 2 * (q[4] ** 2 + q[5] ** 2)) for q in poses])
 
+    calm_run, _, _ = native_run(scenario["tables"], events, k_last, calm=True)
     for lo, hi, expected in ((k_turn + 10, k_heading, 0.02), (k_heading + 10, k_last, -math.radians(3.0))):
         ks = sorted(k for k in rx if lo < k <= hi)
-        yaw, wz = yaw_of(ks), np.array([_enu_of(rx[k])[12] for k in ks])
-        slope = np.polyfit(np.array(ks) / rate, yaw, 1)[0]
-        assert slope == pytest.approx(expected, rel=0.05)
+        yaw, wz = yaw_of([_enu_of(rx[k]) for k in ks]), np.array([_enu_of(rx[k])[12] for k in ks])
+        # the mean course: the published yaw less the wave-frequency yaw of the native model (with the sea states
+        # minus calm water), which tilts a straight-line fit over these few seconds by up to ~10 %
+        wave_yaw = yaw_of([states[k] for k in ks]) - yaw_of([calm_run[k] for k in ks])
+        wave_wz = np.array([states[k][12] - calm_run[k][12] for k in ks])
+        slope = np.polyfit(np.array(ks) / rate, yaw - wave_yaw, 1)[0]
+        assert slope == pytest.approx(expected, rel=1e-3)
         # heading and yaw rate consistent: the published angular z integrates to the published yaw change
         # (trapezoid over the received messages; a lost message would widen one interval)
         integral = np.trapezoid(wz, np.array(ks) / rate)
         assert integral == pytest.approx(yaw[-1] - yaw[0], abs=2e-3), (integral, yaw[-1] - yaw[0])
-        assert np.mean(wz) == pytest.approx(expected, rel=0.05)
-        print(f"yaw rate {expected:+.4f} rad/s: slope {slope:+.5f}, integral of angular z {integral:+.5f} rad vs "
+        assert np.mean(wz - wave_wz) == pytest.approx(expected, rel=1e-3)
+        print(f"yaw rate {expected:+.4f} rad/s: mean-course slope {slope:+.5f}, integral of angular z {integral:+.5f} rad vs "
               f"yaw change {yaw[-1] - yaw[0]:+.5f} rad")
 
 
