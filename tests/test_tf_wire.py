@@ -139,6 +139,10 @@ def test_node_publishes_tf_on_the_wire_equal_to_its_pose(small_table_path, tmp_p
     try:
         lis.wait_for(lambda: lis.tf_sub.get_publisher_count() > 0 and lis.tf, STARTUP_S,
                      "the node's /tf publisher and a first /tf message")
+        # the graph names a publisher's node once the node's own discovery data has arrived, which may come after
+        # its endpoints ('_NODE_NAME_UNKNOWN_' until then)
+        lis.wait_for(lambda: any(i.node_name == "ship_motion" for i in lis.node.get_publishers_info_by_topic("/tf")),
+                     10.0, "the /tf publisher's node name in the ROS graph")
         info = lis.node.get_publishers_info_by_topic("/tf")
         # 3 s of the wave response (ramp 1 s) at 50 Hz: both topics carry every tick of the publishing grid
         lis.wait_for(lambda: len(lis.tf) > 150 and len(lis.pose) > 150, 30.0, "150 /tf and pose messages")
