@@ -41,6 +41,7 @@ __all__ = ["ShipMotionModel", "ModelOutputs", "InputError", "check_finite", "che
 MAX_ANGLE_TURNS = 1000
 
 _MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0])  # y -> -y: sway, roll, yaw change sign
+_MIRROR10 = np.concatenate([_MIRROR, -_MIRROR])    # (F1 | F_tau): the mirror image also reverses the drift
 
 
 class InputError(ValueError):
@@ -165,22 +166,33 @@ class _Excitation:
             self.F1 = CubicSpline(w_tab, F1, axis=1)(omega)
             self.Ft = CubicSpline(w_tab, Ft, axis=1)(omega)
 
+    @functools.cached_property
+    def FF(self) -> np.ndarray:
+        """F1 and F_tau side by side, (n_chi, n_components, 10): interpolated in one pass."""
+        return np.concatenate([self.F1, self.Ft], axis=2)
+
+    def cells(self, chi):
+        """The relative directions chi (rad, any range) wrapped to [-pi, pi) and the index j of the chi-grid cell of
+        |chi| (chi_grid[j] <= |chi| <= chi_grid[j + 1]); the interpolation is linear in |chi| within a cell and
+        mirrored (_MIRROR10) for chi < 0."""
+        chi = (np.asarray(chi, float) + math.pi) % (2 * math.pi) - math.pi
+        g = self.chi_grid
+        return chi, np.clip(np.searchsorted(g, np.abs(chi)) - 1, 0, g.size - 2)
+
     def at(self, chi):
         """(F1, F_tau) for components at relative directions chi (rad, any range): (n, 5) each."""
-        if getattr(self, "_FF", None) is None:  # F1 and F_tau side by side, interpolated in one pass
-            self._FF = np.concatenate([self.F1, self.Ft], axis=2)
-            self._mirror10 = np.concatenate([_MIRROR, -_MIRROR])
+        if getattr(self, "_dg", None) is None:
             self._dg = np.diff(self.chi_grid)
             self._n = np.arange(self.F1.shape[1])
-        chi = (np.asarray(chi, float) + math.pi) % (2 * math.pi) - math.pi
+        chi, j = self.cells(chi)
         c = np.abs(chi)
         g = self.chi_grid
-        j = np.clip(np.searchsorted(g, c) - 1, 0, g.size - 2)
         w = ((c - g[j]) / self._dg[j])[:, None]
         n = self._n[:c.size] if c.size == self._n.size else np.arange(c.size)
-        lo = self._FF[j, n]
-        F = lo + w * (self._FF[j + 1, n] - lo)
-        F = np.where((chi < 0)[:, None], self._mirror10 * F, F)
+        FF = self.FF
+        lo = FF[j, n]
+        F = lo + w * (FF[j + 1, n] - lo)
+        F = np.where((chi < 0)[:, None], _MIRROR10 * F, F)
         return F[:, :5], F[:, 5:]
 
 

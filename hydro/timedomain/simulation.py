@@ -206,32 +206,33 @@ def _kept_or_fitted(tables, key) -> MemoryModel:
 
 
 def load_model_data_all(path: str, r2_target: float = 0.99999, workers: int | None = None) -> list:
-    """load_model_data for every Froude number of a table (a steered ship's speeds): the fits not yet cached are
-    computed in up to `workers` threads (default: the machine's cores, at most the number of fits; 1: one after the
-    other), each the same fit as load_model_data's (or the one kept in $HYDRO_MEMORY_CACHE), with one BLAS thread
-    while they run (the fits' large array operations release the GIL: ~1.5x on two cores), and cached."""
+    """load_model_data for every Froude number of a table (a steered ship's speeds), the file read and hashed once:
+    the fits not yet cached are computed in up to `workers` threads (default: the machine's cores, at most the
+    number of fits; 1: one after the other), each the same fit as load_model_data's (or the one kept in
+    $HYDRO_MEMORY_CACHE), with one BLAS thread while they run (the fits' large array operations release the GIL:
+    ~1.5x on two cores), and cached."""
+    import concurrent.futures
+
+    from threadpoolctl import threadpool_limits
+
     from hydro.tables.table import load_tables, read_table_file
 
     blob = read_table_file(path)
     digest = hashlib.sha256(blob).hexdigest()
     tables = load_tables(path, data=blob)
-    missing = [k for k in range(tables.fn.size) if (digest, k, float(r2_target)) not in _CACHE]
+    keys = [(digest, k, float(r2_target)) for k in range(tables.fn.size)]
+    missing = [key for key in keys if key not in _CACHE]
     workers = min(len(missing), os.cpu_count() or 1) if workers is None else min(int(workers), len(missing))
     if workers > 1:
-        import concurrent.futures
-
-        from threadpoolctl import threadpool_limits
-
-        def fit(k):
-            return _kept_or_fitted(tables, (digest, k, float(r2_target)))
-
         with threadpool_limits(limits=1, user_api="blas"), \
                 concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
-            fits = list(pool.map(fit, missing))
-        with _CACHE_LOCK:
-            for k, memory in zip(missing, fits):
-                _CACHE.setdefault((digest, k, float(r2_target)), _ModelData(tables, memory))
-    return [load_model_data(path, fn_index=k, r2_target=r2_target) for k in range(tables.fn.size)]
+            fits = list(pool.map(lambda key: _kept_or_fitted(tables, key), missing))
+    else:
+        fits = [_kept_or_fitted(tables, key) for key in missing]
+    with _CACHE_LOCK:
+        for key, memory in zip(missing, fits):
+            _CACHE.setdefault(key, _ModelData(tables, memory))
+        return [_CACHE[key] for key in keys]
 
 
 def check_wave_spec(tables, spec, t_ramp: float = 0.0, t_start: float = 0.0):

@@ -37,11 +37,9 @@ import math
 import numpy as np
 
 from hydro.drift import Drift
-from hydro.timedomain.model import _MIRROR, ShipMotionModel
+from hydro.timedomain.model import _MIRROR10, ShipMotionModel
 
 __all__ = ["ModelStack"]
-
-_MIRROR10 = np.concatenate([_MIRROR, -_MIRROR])
 
 
 class ModelStack:
@@ -70,7 +68,6 @@ class ModelStack:
             m.set_checked_course(heading_rad, drift, speed, math.inf if done else v0_tolerance)
             done = done or m.Phi is not before
 
-
     # ------------------------------------------------------------------ cached matrices
     def _system(self, h: float):
         """[Phi | G0 | G1] of a step of h of every model (ShipMotionModel.step_matrices), padded to the largest
@@ -97,13 +94,12 @@ class ModelStack:
         ms = self.models
         key = tuple(id(m._components) for m in ms) + tuple(id(getattr(m, "_exc", None)) for m in ms)
         if self._sea_key != key:
-            c = ms[0]._components
-            if c is None or any(m._components is None for m in ms):
+            if any(m._components is None for m in ms):
                 self._FF = None
             else:
-                self._FF = np.stack([np.concatenate([m._exc.F1, m._exc.Ft], axis=2) for m in ms], axis=2)
-                self._chi_grid = ms[0]._exc.chi_grid
-                self._dg = np.diff(self._chi_grid)
+                self._FF = np.stack([m._exc.FF for m in ms], axis=2)
+                self._exc = ms[0]._exc                  # its chi cells (the grid is the table's, the same for all)
+                self._dg = np.diff(self._exc.chi_grid)
                 self._k_cos, self._k_sin = ms[0]._k_cos, ms[0]._k_sin
             self._sea_key = key
             self._sea_refs = [(m._components, getattr(m, "_exc", None)) for m in ms]
@@ -112,7 +108,7 @@ class ModelStack:
 
     # ------------------------------------------------------------------ stepping
     def steppable(self) -> bool:
-        """True when the next step of dt can be taken together: every model at the same time, all in calm water or
+        """True when the next step can be taken together: every model at the same time, all in calm water or
         all with wave components (the same sea state set on each: their gains, ramps included, are model 0's)."""
         m0 = self.models[0]
         calm = m0._components is None
@@ -168,11 +164,10 @@ class ModelStack:
             cells = self._cells = self._gather_cells(psi, c)
             w = cells[0] * psi + cells[1]
         R, coef = cells[2], cells[3]
-        # tau = V0 omega_e0 / g (hydro.drift.Drift.tau), omega_e0 = omega + nu U cos chi (encounter_frequency) with
-        # nu cos chi = cos(psi) nu cos(mu) + sin(psi) nu sin(mu)
+        # omega_e0 = omega + nu U cos chi (hydro.drift.encounter_frequency) with nu cos chi = cos(psi) nu cos(mu) +
+        # sin(psi) nu sin(mu), no trigonometry per component
         U = m0.course_speed
-        tau = (m0.drift.lateral_velocity(U) / m0.g) * (
-            c.omega + U * (math.cos(psi) * self._k_cos + math.sin(psi) * self._k_sin))
+        tau = m0.drift.tau(c.omega + U * (math.cos(psi) * self._k_cos + math.sin(psi) * self._k_sin), U, m0.g)
         n = b.size
         bw, bt = b * w, b * tau
         for q, v in enumerate((b, bw, bt, bt * w)):
@@ -185,10 +180,8 @@ class ModelStack:
         offset, the real matrix R (8 n_comp, 5 K) of [LO1, D1, LOt, Dt] (real and -imaginary rows) and a coefficient
         buffer; model._Excitation.at's interpolation: chi wrapped to [-pi, pi), linear in |chi| on the chi grid,
         mirrored for chi < 0."""
-        chi = (psi - c.direction + math.pi) % (2 * math.pi) - math.pi
-        g = self._chi_grid
-        a = np.abs(chi)
-        j = np.clip(np.searchsorted(g, a) - 1, 0, g.size - 2)
+        chi, j = self._exc.cells(psi - c.direction)
+        g = self._exc.chi_grid
         s = np.where(chi < 0, -1.0, 1.0)             # |chi| = s (psi + (chi - psi)) within the cell
         slope = s / self._dg[j]
         offset = (s * (chi - psi) - g[j]) / self._dg[j]
@@ -214,6 +207,3 @@ class ModelStack:
         if S is None or not all(m.state.base is S for m in self.models):   # a model stepped by itself since
             S = np.stack([m.state[:10] for m in self.models])
         return weights @ S[:, :10]
-
-    def wave_elevation(self) -> float:
-        return self.models[0].wave_elevation()
