@@ -123,7 +123,6 @@ _FIT_CODE = None
 
 def _disk_cache_file(key):
     """The file of a fit in the directory named by $HYDRO_MEMORY_CACHE, or None if the variable is unset or empty."""
-    import os
 
     folder = os.environ.get(MEMORY_CACHE_ENV, "")
     if not folder:
@@ -151,7 +150,6 @@ def _write_fit(path, memory):
     """Keep a fit for other processes: written to a temporary file in the same folder and renamed into place (a
     reader sees the whole file or none); a folder that cannot be written is not an error (the fit is just not kept)."""
     import json
-    import os
     import tempfile
 
     report = [[str(name), int(order), float(r2r), float(r2i), float(r2k), None if passive is None else bool(passive)]
