@@ -123,7 +123,6 @@ _FIT_CODE = None
 
 def _disk_cache_file(key):
     """The file of a fit in the directory named by $HYDRO_MEMORY_CACHE, or None if the variable is unset or empty."""
-
     folder = os.environ.get(MEMORY_CACHE_ENV, "")
     if not folder:
         return None
