@@ -175,7 +175,13 @@ def platform_tag() -> str:
 def _import_model():
     """Import hydro.timedomain.simulation: from the host's environment if it has numpy and scipy, else from the build
     environment recorded next to this file (its site-packages appended to sys.path). Returns (module, None) or
-    (None, the reason it cannot be imported); never raises (a failure here must not kill the host)."""
+    (None, the reason it cannot be imported); never raises (a failure here must not kill the host).
+
+    The per-step kernels (hydro.compiled) run interpreted here unless the host's environment sets HYDRO_JIT=1: the
+    host extracts the FMU's copy of the package afresh, numba's on-disk cache (keyed by the source files' time
+    stamps) never hits there, and compiling would cost seconds at the first step of every instance."""
+    if "hydro" not in sys.modules:
+        os.environ.setdefault("HYDRO_JIT", "0")
     try:
         from hydro.timedomain import simulation
         return simulation, None

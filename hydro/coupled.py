@@ -25,13 +25,16 @@ of the encounter frequencies.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from hydro.limits import check_advance_steps
-from hydro.manoeuvring import ManoeuvringModel, load_coefficients, loading_from_ship, seakeeping_inputs
+from hydro.manoeuvring import (ManoeuvringModel, SeakeepingInputs, load_coefficients, loading_from_ship,
+                               seakeeping_inputs)
+from hydro.manoeuvring.model import son_nomoto_rk4
 from hydro.drift import Drift
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
@@ -49,15 +52,15 @@ V0_TOLERANCE = 0.05
 def speed_weights(speeds, U: float) -> tuple[np.ndarray, bool]:
     """Linear-interpolation weights of the table speeds (increasing) at U, and whether U had to be clamped to
     [speeds[0], speeds[-1]]. One table speed: weight 1 (clamped unless U equals it)."""
-    s = np.asarray(speeds, float)
-    w = np.zeros(s.size)
-    if s.size == 1:
+    s = speeds.tolist() if isinstance(speeds, np.ndarray) else [float(x) for x in speeds]
+    w = np.zeros(len(s))
+    if len(s) == 1:
         w[0] = 1.0
         return w, not math.isclose(U, s[0], rel_tol=1e-9)
     clamped = U < s[0] * (1 - 1e-12) or U > s[-1] * (1 + 1e-12)
-    u = min(max(U, float(s[0])), float(s[-1]))
-    k = min(max(int(np.searchsorted(s, u)) - 1, 0), s.size - 2)
-    f = (u - float(s[k])) / float(s[k + 1] - s[k])
+    u = min(max(U, s[0]), s[-1])
+    k = min(max(bisect.bisect_left(s, u) - 1, 0), len(s) - 2)   # numpy's searchsorted (side "left")
+    f = (u - s[k]) / (s[k + 1] - s[k])
     w[k], w[k + 1] = 1.0 - f, f
     return w, clamped
 
@@ -250,13 +253,25 @@ class SteeredShipSimulation:
         """seakeeping_inputs of the present manoeuvring state (kept for the state object it was computed for: the
         outputs after a step and the course of the next step read the same)."""
         cache = self._course_cache
-        if cache is None or cache[0] is not self.state:
-            cache = self._course_cache = (self.state, seakeeping_inputs(self.state))
+        x = self.state
+        if cache is None or cache[0] is not x:
+            u, v, psi = x[0].item(), x[1].item(), x[5].item()
+            if u > 0.0 and math.isfinite(v) and math.isfinite(psi) and u < math.inf and math.isfinite(x[2].item()):
+                sk = SeakeepingInputs(U=u, beta0=-(v + 0.0 * x[2].item()) / u, psi=psi)  # = seakeeping_inputs(x)
+            else:
+                sk = seakeeping_inputs(x)      # its error names what is wrong
+            cache = self._course_cache = (x, sk)
         return cache[1]
 
     def _step_manoeuvring(self, h: float):
         if self._held is None:
-            self.state = self.manoeuvring.step(self.state, self.command, h)
+            xs = tuple(self.state.tolist())
+            c0, c1 = self.command.tolist()      # checked by set_rudder / set_rpm
+            m = self.manoeuvring
+            if xs[0] > 0.0 and xs[9] > 0.0 and all(map(math.isfinite, xs)) and h <= m.max_step:
+                self.state = np.array(son_nomoto_rk4(xs, c0, c1, h, m.kernel_constants))   # = m.step
+            else:
+                self.state = m.step(self.state, self.command, h)    # its error names what is wrong
             return
         x = self._held
         u, v, r = x[0], x[1], x[2]
@@ -280,21 +295,25 @@ class SteeredShipSimulation:
             t_next = self.t + h if t_end - (self.t + h) > 1e-9 else t_end
             if abs(h - self.dt) <= 1e-9:
                 h = self.dt
-            together = all(s._fade_end is None for s in self.wave_models) and self._stack.step(t_next, h)
-            if not together:  # a cross-fade running: each model by itself
-                for s in self.wave_models:
-                    s.advance_to(t_next, outputs=False)
-            self.t = t_next
+            self._step_seakeeping(t_next, h)
         return self.outputs()
 
+    def _step_seakeeping(self, t_next: float, h: float):
+        """Every table speed's seakeeping model one step of h to t_next: together (ModelStack.step), or each by
+        itself while a cross-fade of the sea state runs."""
+        if not (all(s._fade_end is None for s in self.wave_models) and self._stack.step(t_next, h)):
+            for s in self.wave_models:
+                s.advance_to(t_next, outputs=False)
+        self.t = t_next
+
     def run(self, duration: float, block_s: float = 1.0) -> dict:
-        """Advance `duration` s in whole steps of dt, vectorised: the mean course is handed to the seakeeping
-        models once per block of block_s seconds (held over the block, each seakeeping model advanced by its block
-        run, ShipMotionModel.run) while the manoeuvring model steps every dt with the commands held. The same as
-        advance_to step by step when block_s = dt; with longer blocks the course the waves see lags by up to a
-        block (a heading change of r block_s: 0.5 deg in a 10-deg turn of the S-175 at 1 s). Returns arrays per
-        step: t, manoeuvring_state (n, 10), motions (n, 5) and velocities (n, 5) of the wave-frequency motion, and
-        wave_elevation (n,)."""
+        """Advance `duration` s in whole steps of dt, recording every step: the mean course is handed to the
+        seakeeping models once per block of block_s seconds (held over the block) while the manoeuvring model and
+        the seakeeping models step every dt (all table speeds together, hydro.timedomain.stack) with the commands
+        held. The same as advance_to step by step when block_s = dt; with longer blocks the course the waves see
+        lags by up to a block (a heading change of r block_s: 0.5 deg in a 10-deg turn of the S-175 at 1 s).
+        Returns arrays per step: t, manoeuvring_state (n, 10), motions (n, 5) and velocities (n, 5) of the
+        wave-frequency motion, and wave_elevation (n,)."""
         duration = check_finite("duration", duration)
         block_s = check_finite("block_s", block_s)
         if duration <= 0 or block_s <= 0:
@@ -304,24 +323,19 @@ class SteeredShipSimulation:
         per_block = max(1, int(round(block_s / self.dt)))
         out = {"t": np.empty(n), "manoeuvring_state": np.empty((n, 10)), "motions": np.empty((n, 5)),
                "velocities": np.empty((n, 5)), "wave_elevation": np.empty(n)}
-        done = 0
-        while done < n:
-            m = min(per_block, n - done)
-            self._apply_course()
-            res = [s.model.run(m) for s in self.wave_models]
-            sl = slice(done, done + m)
-            q = sum(w * r["motions"] for w, r in zip(self.weights, res))
-            qd = sum(w * r["velocities"] for w, r in zip(self.weights, res))
-            out["motions"][sl], out["velocities"][sl] = q, qd
-            out["wave_elevation"][sl] = res[0]["wave_elevation"]
-            for k in range(m):
-                self._step_manoeuvring(self.dt)
-                out["manoeuvring_state"][done + k] = self.state
-            self.t = float(res[0]["t"][-1])
-            out["t"][sl] = res[0]["t"]
-            for s in self.wave_models:
-                s._collapse_fade()
-            done += m
+        wf = np.empty((n, 10))
+        dt = self.dt
+        for k in range(n):
+            if k % per_block == 0:
+                self._apply_course()
+            self._step_manoeuvring(dt)
+            self._step_seakeeping(self.t + dt, dt)
+            out["t"][k] = self.t
+            out["manoeuvring_state"][k] = self.state
+            wf[k] = self._stack.blend(self.weights)
+            out["wave_elevation"][k] = self._stack.wave_elevation()
+        out["motions"][:] = wf[:, 0:5]
+        out["velocities"][:] = wf[:, 5:10]
         return out
 
     # ------------------------------------------------------------------ outputs
@@ -329,7 +343,7 @@ class SteeredShipSimulation:
         """Speed-interpolated wave-frequency (sway, heave, roll, pitch, yaw) and their rates, and the wave
         elevation at the origin."""
         s = self._stack.blend(self.weights)
-        return s[0:5], s[5:10], self.wave_models[0].model.wave_elevation()
+        return s[0:5], s[5:10], self._stack.wave_elevation()
 
     def _blend(self, part) -> np.ndarray:
         """The speed interpolation of a seakeeping model's quantity: sum over the table speeds of w_k part(model_k)."""
@@ -337,15 +351,16 @@ class SteeredShipSimulation:
 
     def outputs(self) -> SteeredOutputs:
         x = self.state
-        q, qd, eta = self.wave_frequency()
-        psi = x[5]
+        s = self._stack.blend(self.weights)       # wave-frequency (q, qd)
+        eta = self._stack.wave_elevation()
         sk = self._course_inputs()
+        u, v, r, xn, ye, psi, p, phi, delta, n = x.tolist()
+        q0, q1, q2, q3, q4, qd0, qd1, qd2, qd3, qd4 = s.tolist()
         return SteeredOutputs(
-            t=self.t, north=float(x[3] - q[0] * math.sin(psi)), east=float(x[4] + q[0] * math.cos(psi)),
-            down=float(q[1]), roll=float(x[7] + q[2]), pitch=float(q[3]), yaw=float(psi + q[4]),
-            u=float(x[0]), v=float(x[1] + qd[0]), w=float(qd[1]), p=float(x[6] + qd[2]), q=float(qd[3]),
-            r=float(x[2] + qd[4]), wave_elevation=float(eta), rudder_angle=float(x[8]), shaft_rpm=float(x[9]),
-            speed=float(sk.U), drift_angle=float(sk.beta0), motions=q.copy(), manoeuvring_state=x.copy())
+            t=self.t, north=xn - q0 * math.sin(psi), east=ye + q0 * math.cos(psi), down=q1, roll=phi + q2,
+            pitch=q3, yaw=psi + q4, u=u, v=v + qd0, w=qd1, p=p + qd2, q=qd3, r=r + qd4, wave_elevation=float(eta),
+            rudder_angle=delta, shaft_rpm=n, speed=sk.U, drift_angle=sk.beta0, motions=s[0:5],
+            manoeuvring_state=x.copy())
 
     def imu(self, outputs: SteeredOutputs | None = None):
         """The inertial sensor's outputs now (hydro.timedomain.simulation.ImuOutputs; REP 103 frames): orientation

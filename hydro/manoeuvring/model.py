@@ -23,11 +23,12 @@ with the cubic hull polynomials P_Y, P_K, P_N, and
 from __future__ import annotations
 
 import math
-import operator
 from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
+
+from hydro.compiled import kernel
 
 from .coefficients import ManoeuvringCoefficients, load_coefficients
 
@@ -40,16 +41,99 @@ COMMAND_UNITS = ("rad", "rpm")
 #: frequencies): 10 sqrt(g/L) = 2.4 rad/s for a 175 m ship, several times any turn or roll rate
 STATE_RATE_LIMIT = 10.0
 
-_SCALAR = SimpleNamespace(sqrt=math.sqrt, atan=math.atan, sin=math.sin, cos=math.cos,
-                          clip=lambda x, lo, hi: min(max(x, lo), hi),
-                          where=lambda cond, a, b: a if cond else b)
-_ARRAY = SimpleNamespace(sqrt=np.sqrt, atan=np.arctan, sin=np.sin, cos=np.cos, clip=np.clip,
-                         where=lambda cond, a, b: np.where(cond, a, b))
-
 
 def _check_finite(name: str, arr: np.ndarray) -> None:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} contains a non-finite value (NaN or inf): {arr!r}")
+
+
+# ---------------------------------------------------------------------------------------------------- kernels
+# The equations and the RK4 step on floats and tuples, compiled by hydro.compiled.kernel (numba) when available:
+# one source for the compiled and the interpreted model.
+
+@kernel
+def _poly(c, v, r, p, phi, t4, t5, t6, t7, t8, t9, t10, t11):
+    """A hull polynomial: coefficients c of (v, r, p, phi, v^3, r^3, v^2 r, v r^2, v^2 phi, v phi^2, r^2 phi,
+    r phi^2) times those terms."""
+    return (c[0] * v + c[1] * r + c[2] * p + c[3] * phi + c[4] * t4 + c[5] * t5 + c[6] * t6 + c[7] * t7
+            + c[8] * t8 + c[9] * t9 + c[10] * t10 + c[11] * t11)
+
+
+@kernel
+def son_nomoto_rates(s, c0, c1, k):
+    """dx/dt (a 10-tuple, SI units, n-dot in rpm/s) of the state s (10 floats, STATE_NAMES) under the command
+    (c0 = rudder command [rad], c1 = shaft-speed command [rpm]); k: ManoeuvringModel.kernel_constants."""
+    (L, rudder_max, T_delta, rudder_rate_max, n_max, n_low, Tm_coef, Tm_low, ga, cRr, cRrrr, cRrrv, xp, wp, tau,
+     cpv, cpr, D, KT0, KT1, epsilon, race, fn_coef, thrust_coef, Xuu, t_ded, Xvr, Xvv, Xrr, Xphiphi, cRX, mmy,
+     mmx, ah1, zR, mx_lx, w_gm, n_arm, Minv, m11, pY, pK, pN, _shaft_max_rpm) = k
+    u_d, v_d, r_d, _, _, psi, p_d, phi, delta, n_rpm = s
+    U2 = u_d * u_d + v_d * v_d
+    U = math.sqrt(U2)
+    u = u_d / U
+    v = v_d / U
+    r = r_d * L / U
+    p = p_d * L / U
+    n = n_rpm / 60.0                                  # rps
+    # actuators
+    delta_c = min(max(c0, -rudder_max), rudder_max)
+    delta_dot = min(max((delta_c - delta) / T_delta, -rudder_rate_max), rudder_rate_max)
+    n_c = min(max(c1 / 60.0, 0.0), n_max)
+    Tm = Tm_coef / n if n > n_low else Tm_low
+    n_dot = 60.0 * (n_c - n) / Tm                     # rpm/s
+    # propeller and rudder
+    vR = ga * v + cRr * r + cRrrr * r * r * r + cRrrv * r * r * v
+    vp = v + xp * r
+    uP = u * ((1.0 - wp) + tau * (vp * vp + cpv * v + cpr * r))
+    J = uP * U / (n * D)
+    KT = KT0 + KT1 * J
+    uR = uP * epsilon * math.sqrt(1.0 + race * KT / (J * J))
+    alphaR = delta + math.atan(vR / uR)
+    FN = fn_coef * (uR * uR + vR * vR) * math.sin(alphaR)
+    T = thrust_coef * KT * n * abs(n) / U2
+    FNc = FN * math.cos(delta)
+    # hull polynomials: coefficients of (v, r, p, phi, v^3, r^3, v^2 r, v r^2, v^2 phi, v phi^2, r^2 phi, r phi^2)
+    vv, rr, ff = v * v, r * r, phi * phi
+    t4, t5, t6, t7, t8, t9, t10, t11 = vv * v, rr * r, vv * r, v * rr, vv * phi, v * ff, rr * phi, r * ff
+
+    ur = u * r
+    X = (Xuu * u * u + (1.0 - t_ded) * T + Xvr * v * r + Xvv * vv + Xrr * rr + Xphiphi * ff
+         + cRX * FN * math.sin(delta) + mmy * v * r)
+    Y = _poly(pY, v, r, p, phi, t4, t5, t6, t7, t8, t9, t10, t11) + ah1 * FNc - mmx * ur
+    K = _poly(pK, v, r, p, phi, t4, t5, t6, t7, t8, t9, t10, t11) - ah1 * zR * FNc + mx_lx * ur - w_gm / U2 * phi
+    N = _poly(pN, v, r, p, phi, t4, t5, t6, t7, t8, t9, t10, t11) + n_arm * FNc
+    (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = Minv
+    acc = U2 / L
+    u_dot = X * acc / m11
+    v_dot = (a11 * Y + a12 * K + a13 * N) * acc
+    p_dot = (a21 * Y + a22 * K + a23 * N) * acc / L
+    r_dot = (a31 * Y + a32 * K + a33 * N) * acc / L
+    cpsi, spsi, cphi = math.cos(psi), math.sin(psi), math.cos(phi)
+    return (u_dot, v_dot, r_dot, u_d * cpsi - v_d * spsi * cphi, u_d * spsi + v_d * cpsi * cphi,
+            r_d * cphi, p_dot, p_d, delta_dot, n_dot)
+
+
+@kernel
+def _axpy(x, a, y):
+    """x + a y of two 10-tuples."""
+    return (x[0] + a * y[0], x[1] + a * y[1], x[2] + a * y[2], x[3] + a * y[3], x[4] + a * y[4],
+            x[5] + a * y[5], x[6] + a * y[6], x[7] + a * y[7], x[8] + a * y[8], x[9] + a * y[9])
+
+
+@kernel
+def son_nomoto_rk4(x, c0, c1, dt, k):
+    """One classical RK4 step of dt of son_nomoto_rates with the command held; the rudder angle clipped to
+    +-rudder_max and the shaft speed to <= shaft_max_rpm (the servos converge monotonically on their limited
+    commands: the clip only removes round-off). x: 10 floats; returns a 10-tuple."""
+    h2 = 0.5 * dt
+    k1 = son_nomoto_rates(x, c0, c1, k)
+    k2 = son_nomoto_rates(_axpy(x, h2, k1), c0, c1, k)
+    k3 = son_nomoto_rates(_axpy(x, h2, k2), c0, c1, k)
+    k4 = son_nomoto_rates(_axpy(x, dt, k3), c0, c1, k)
+    h6 = dt / 6.0
+    rudder_max, shaft_max_rpm = k[1], k[-1]
+    y = _axpy(_axpy(_axpy(_axpy(x, h6, k1), 2.0 * h6, k2), 2.0 * h6, k3), h6, k4)
+    return (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], min(max(y[8], -rudder_max), rudder_max),
+            min(y[9], shaft_max_rpm))
 
 
 class ManoeuvringModel:
@@ -91,14 +175,17 @@ class ManoeuvringModel:
         self._c.mmy = c.m + c.my
         self._c.mmx = c.m + c.mx
         a = self.actuators
-        # the constants of _rates in one tuple (bound to locals there in one unpacking)
-        self._rate_constants = (
+        # the constants of son_nomoto_rates in one tuple of floats (bound to locals there in one unpacking)
+        f = float
+        self.kernel_constants = (
             self.L, a.rudder_max, a.rudder_time_constant, a.rudder_rate_max, a.shaft_max_rpm / 60.0,
             a.shaft_low_speed_rps, a.shaft_time_constant_coefficient, a.shaft_time_constant_low,
             c.ga, c.cRr, c.cRrrr, c.cRrrv, c.xp, c.wp, c.tau, c.cpv, c.cpr, self._D, c.KT0, c.KT1, c.epsilon,
             self._race, self._fn_coef, self._thrust_coef, c.Xuu, c.t, c.Xvr, c.Xvv, c.Xrr, c.Xphiphi, c.cRX, c.mmy,
             c.mmx, self._ah1, c.zR, c.mx * c.lx, self._w_coef * self._gm_over_L, self._n_arm, self._Minv,
-            self._m11, self._poly["Y"], self._poly["K"], self._poly["N"])
+            self._m11, self._poly["Y"], self._poly["K"], self._poly["N"], a.shaft_max_rpm)
+        self.kernel_constants = tuple(tuple(tuple(f(z) for z in y) if isinstance(y, tuple) else f(y) for y in x)
+                                      if isinstance(x, tuple) else f(x) for x in self.kernel_constants)
 
     # ---------------------------------------------------------------- checks
     def check_state(self, state) -> np.ndarray:
@@ -163,90 +250,24 @@ class ManoeuvringModel:
                              "servo's time constant; RK4 loses it beyond)")
         return float(dt)
 
-    # ---------------------------------------------------------------- equations
-    def _rates(self, s, cmd, ns):
-        """State derivative from components s (10) and command (2): floats (ns=_SCALAR) or arrays (ns=_ARRAY)."""
-        (L, rudder_max, T_delta, rudder_rate_max, n_max, n_low, Tm_coef, Tm_low, ga, cRr, cRrrr, cRrrv, xp, wp, tau,
-         cpv, cpr, D, KT0, KT1, epsilon, race, fn_coef, thrust_coef, Xuu, t_ded, Xvr, Xvv, Xrr, Xphiphi, cRX, mmy,
-         mmx, ah1, zR, mx_lx, w_gm, n_arm, Minv, m11, pY, pK, pN) = self._rate_constants
-        u_d, v_d, r_d, _, _, psi, p_d, phi, delta, n_rpm = s
-        U2 = u_d * u_d + v_d * v_d
-        U = ns.sqrt(U2)
-        u = u_d / U
-        v = v_d / U
-        r = r_d * L / U
-        p = p_d * L / U
-        n = n_rpm / 60.0                                  # rps
-        # actuators
-        delta_c = ns.clip(cmd[0], -rudder_max, rudder_max)
-        delta_dot = ns.clip((delta_c - delta) / T_delta, -rudder_rate_max, rudder_rate_max)
-        n_c = ns.clip(cmd[1] / 60.0, 0.0, n_max)
-        Tm = ns.where(n > n_low, Tm_coef / n, Tm_low)
-        n_dot = 60.0 * (n_c - n) / Tm                     # rpm/s
-        # propeller and rudder
-        vR = ga * v + cRr * r + cRrrr * r * r * r + cRrrv * r * r * v
-        vp = v + xp * r
-        uP = u * ((1.0 - wp) + tau * (vp * vp + cpv * v + cpr * r))
-        J = uP * U / (n * D)
-        KT = KT0 + KT1 * J
-        uR = uP * epsilon * ns.sqrt(1.0 + race * KT / (J * J))
-        alphaR = delta + ns.atan(vR / uR)
-        FN = fn_coef * (uR * uR + vR * vR) * ns.sin(alphaR)
-        T = thrust_coef * KT * n * abs(n) / U2
-        FNc = FN * ns.cos(delta)
-        # hull polynomials: coefficients of (v, r, p, phi, v^3, r^3, v^2 r, v r^2, v^2 phi, v phi^2, r^2 phi, r phi^2)
-        vv, rr, ff = v * v, r * r, phi * phi
-        t4, t5, t6, t7, t8, t9, t10, t11 = vv * v, rr * r, vv * r, v * rr, vv * phi, v * ff, rr * phi, r * ff
-
-        def poly(k):
-            return (k[0] * v + k[1] * r + k[2] * p + k[3] * phi + k[4] * t4 + k[5] * t5 + k[6] * t6 + k[7] * t7
-                    + k[8] * t8 + k[9] * t9 + k[10] * t10 + k[11] * t11)
-
-        ur = u * r
-        X = (Xuu * u * u + (1.0 - t_ded) * T + Xvr * v * r + Xvv * vv + Xrr * rr + Xphiphi * ff
-             + cRX * FN * ns.sin(delta) + mmy * v * r)
-        Y = poly(pY) + ah1 * FNc - mmx * ur
-        K = poly(pK) - ah1 * zR * FNc + mx_lx * ur - w_gm / U2 * phi
-        N = poly(pN) + n_arm * FNc
-        (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = Minv
-        acc = U2 / L
-        u_dot = X * acc / m11
-        v_dot = (a11 * Y + a12 * K + a13 * N) * acc
-        p_dot = (a21 * Y + a22 * K + a23 * N) * acc / L
-        r_dot = (a31 * Y + a32 * K + a33 * N) * acc / L
-        cpsi, spsi, cphi = ns.cos(psi), ns.sin(psi), ns.cos(phi)
-        return (u_dot, v_dot, r_dot, u_d * cpsi - v_d * spsi * cphi, u_d * spsi + v_d * cpsi * cphi,
-                r_d * cphi, p_dot, p_d, delta_dot, n_dot)
-
     def derivatives(self, state, command) -> np.ndarray:
         """dx/dt (SI units, n-dot in rpm/s) at state(s) (..., 10) under command(s) (..., 2); broadcast over the
         leading axes. ValueError for a non-finite or out-of-domain state or command."""
         x = self.check_state(state)
         c = self.check_command(command)
+        k = self.kernel_constants
         if x.ndim == 1 and c.ndim == 1:
-            return np.array(self._rates(tuple(float(q) for q in x), (float(c[0]), float(c[1])), _SCALAR))
+            return np.array(son_nomoto_rates(tuple(x.tolist()), float(c[0]), float(c[1]), k))
         shape = np.broadcast_shapes(x.shape[:-1], c.shape[:-1])
-        x = np.broadcast_to(x, shape + (10,))
-        c = np.broadcast_to(c, shape + (2,))
-        out = self._rates(tuple(x[..., k] for k in range(10)), (c[..., 0], c[..., 1]), _ARRAY)
-        return np.stack([np.broadcast_to(q, shape) for q in out], axis=-1)
+        xs = np.broadcast_to(x, shape + (10,)).reshape(-1, 10).tolist()
+        cs = np.broadcast_to(c, shape + (2,)).reshape(-1, 2).tolist()
+        out = [son_nomoto_rates(tuple(a), b[0], b[1], k) for a, b in zip(xs, cs)]
+        return np.array(out, dtype=float).reshape(shape + (10,))
 
     # ---------------------------------------------------------------- integration
     def _step_scalar(self, x: tuple, cmd: tuple, dt: float) -> tuple:
-        f = self._rates
-        ns = _SCALAR
-        h2 = 0.5 * dt
-        k1 = f(x, cmd, ns)
-        k2 = f([a + h2 * b for a, b in zip(x, k1)], cmd, ns)
-        k3 = f([a + h2 * b for a, b in zip(x, k2)], cmd, ns)
-        k4 = f([a + dt * b for a, b in zip(x, k3)], cmd, ns)
-        h6 = dt / 6.0
-        out = [a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-        # the servos converge monotonically on their (limited) commands; the clip only removes round-off
-        lim = self.actuators.rudder_max
-        out[DELTA] = min(max(out[DELTA], -lim), lim)
-        out[N_] = min(out[N_], self.actuators.shaft_max_rpm)
-        return tuple(out)
+        """son_nomoto_rk4 on a 10-tuple of floats and a command pair."""
+        return son_nomoto_rk4(x, cmd[0], cmd[1], dt, self.kernel_constants)
 
     def step(self, state, command, dt: float) -> np.ndarray:
         """One classical RK4 step of length dt [s] with the command held (zero-order hold); returns the new state.

@@ -36,10 +36,52 @@ import math
 
 import numpy as np
 
+from hydro.compiled import kernel
 from hydro.drift import Drift
 from hydro.timedomain.model import _MIRROR10, ShipMotionModel
 
 __all__ = ["ModelStack"]
+
+
+@kernel
+def _linear_step(W, X, S):
+    """The first-order-hold step of every model k: S[k, :n] = W[k] @ X[k] = [Phi | G0 | G1] [s; F_prev; F] and
+    S[k, n:] = F (the next step's F_prev); W (K, n, n + 10), X (K, n + 10), S (K, n + 5)."""
+    n = W.shape[1]
+    for k in range(W.shape[0]):
+        S[k, :n] = np.dot(W[k], X[k])
+        S[k, n:] = X[k, n + 5:]
+
+
+@kernel
+def _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0_over_g, R, coef):
+    """The phases after a step of h and the exciting forces Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of every model
+    (ModelStack._forces): theta_k += h (omega_k + vn nu_k cos mu_k + ve nu_k sin mu_k), b_k = amp_k e^{i theta_k},
+    w_k = slope_k psi + offset_k the position in the component's chi cell, tau_k = (V0/g) omega_e0,k with
+    omega_e0,k = omega_k + U (cos psi nu_k cos mu_k + sin psi nu_k sin mu_k); the coefficient vector
+    [Re, Im of b, b w, b tau, b tau w] (8 n) in `coef` times the real matrix R (8 n, 5 K). Returns (phases, F), or
+    (phase0, an empty F) without any change when a component has left its cell (0 <= w <= 1). The wave elevation
+    at the ship's origin, sum_k Re b_k, is F's last element."""
+    w = slope * psi + offset
+    if not (w.min() >= 0.0 and w.max() <= 1.0):
+        return phase0, np.empty(0)
+    n = phase0.size
+    phase = phase0 + h * (omega + vn * k_cos + ve * k_sin)
+    br = amp * np.cos(phase)
+    bi = amp * np.sin(phase)
+    tau = V0_over_g * (omega + U * (math.cos(psi) * k_cos + math.sin(psi) * k_sin))
+    coef[0:n] = br
+    coef[n:2 * n] = bi
+    coef[2 * n:3 * n] = br * w
+    coef[3 * n:4 * n] = bi * w
+    coef[4 * n:5 * n] = br * tau
+    coef[5 * n:6 * n] = bi * tau
+    coef[6 * n:7 * n] = br * tau * w
+    coef[7 * n:8 * n] = bi * tau * w
+    F = np.empty(R.shape[1] + 1)
+    F[:-1] = np.dot(coef, R)
+    F[-1] = np.sum(br)
+    return phase, F
 
 
 class ModelStack:
@@ -54,7 +96,8 @@ class ModelStack:
             raise ValueError("the models of a stack must have the same time step")
         self.models = list(models)
         self.dt = dt
-        self._system_key = self._sea_key = self._cells = self._S = None
+        self._system_key = self._sea_key = self._cells = self._S = self._elevation = self._phase = None
+        self._dt_phis = self._sea_refs = None
 
     # ------------------------------------------------------------------ course
     def set_course(self, heading_rad: float, drift: Drift, speed: float, v0_tolerance: float = 0.0):
@@ -72,6 +115,9 @@ class ModelStack:
     def _system(self, h: float):
         """[Phi | G0 | G1] of a step of h of every model (ShipMotionModel.step_matrices), padded to the largest
         order: (K, n, n + 10); rebuilt when a model was re-discretised or h changed."""
+        phis = self._dt_phis
+        if h == self.dt and phis is not None and all(m.Phi is P for m, P in zip(self.models, phis)):
+            return self._W                     # the steps of dt of the same discretisations as before
         mats = [m.step_matrices(h) for m in self.models]
         key = tuple(id(M[0]) for M in mats)
         if self._system_key != key:
@@ -84,14 +130,20 @@ class ModelStack:
                 W[k, :nk, n + 5:] = G1
             self._W, self._n = W, n
             self._X = np.zeros((len(self.models), n + 10))
+            self._F0 = np.zeros((len(self.models), 5))
             self._system_key = key
             self._system_refs = mats  # keeps the ids in the key unique
+        self._dt_phis = [m.Phi for m in self.models] if h == self.dt else None
         return self._W
 
     def _sea(self):
         """The stacked exciting-force coefficients of the models' wave components, (n_chi, n_comp, K, 10) complex
         (F1 | F_tau of each model), or None in calm water; rebuilt when the sea state changed."""
         ms = self.models
+        refs = self._sea_refs
+        if refs is not None and all(m._components is c and getattr(m, "_exc", None) is e
+                                    for m, (c, e) in zip(ms, refs)):
+            return self._FF                    # the same sea state as before
         key = tuple(id(m._components) for m in ms) + tuple(id(getattr(m, "_exc", None)) for m in ms)
         if self._sea_key != key:
             if any(m._components is None for m in ms):
@@ -128,52 +180,53 @@ class ModelStack:
         vn, ve = m0._course_velocity()
         K = len(ms)
         if FF is None:
-            F = np.zeros((K, 5))
+            F = self._F0
             phase = None
         else:
-            c = m0._components
-            phase = m0._phase + h * (c.omega + vn * self._k_cos + ve * self._k_sin)
-            b = m0._amplitudes(t_new) * np.exp(1j * phase)
-            F = self._forces(b, c, m0).reshape(K, 5)
+            phase, F = self._forces(h, vn, ve, m0._amplitudes(t_new), m0)
+            self._elevation = (t_new, F[-1])
+            F = F[:-1].reshape(K, 5)
         n = self._n
         X = self._X
-        for k, m in enumerate(ms):
-            X[k, :m.state.size] = m.state
-            X[k, n:n + 5] = m._F_prev
+        S = self._S
+        if S is None or not all(m.state.base is S and m._F_prev.base is S for m in ms) or S.shape[1] != n + 5:
+            for k, m in enumerate(ms):       # a model stepped by itself (or the first step): its own state
+                X[k, :m.state.size] = m.state
+                X[k, n:n + 5] = m._F_prev
+        else:                                # the states and forces of the last step together, still in S
+            X[:, :n + 5] = S
         X[:, n + 5:] = F
-        S = self._S = np.matmul(W, X[:, :, None])[:, :, 0]
+        S = self._S = np.empty((K, n + 5))
+        _linear_step(W, X, S)
         for k, m in enumerate(ms):
             m.state = S[k, :m.state.size]
-            m._F_prev = F[k]
+            m._F_prev = S[k, n:]
             m.t = t_new
             m.north += vn * h
             m.east += ve * h
             if phase is not None:
                 m._phase = phase
+        self._phase = phase
         return True
 
-    def _forces(self, b: np.ndarray, c, m0) -> np.ndarray:
-        """Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of every model, (5 K,)."""
+    def _forces(self, h: float, vn: float, ve: float, amp: np.ndarray, m0):
+        """The phases after a step of h and Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of every model, (5 K,)
+        (_wave_forces; the chi cells gathered again when a component has left its cell)."""
         psi = m0.heading
-        cells = self._cells
-        if cells is not None:
-            w = cells[0] * psi + cells[1]   # the position in each component's cell, linear in psi within it
-            if not (w.min() >= 0.0 and w.max() <= 1.0):
-                cells = None
-        if cells is None:
-            cells = self._cells = self._gather_cells(psi, c)
-            w = cells[0] * psi + cells[1]
-        R, coef = cells[2], cells[3]
+        c = m0._components
         # omega_e0 = omega + nu U cos chi (hydro.drift.encounter_frequency) with nu cos chi = cos(psi) nu cos(mu) +
-        # sin(psi) nu sin(mu), no trigonometry per component
+        # sin(psi) nu sin(mu), no trigonometry per component; tau = V0 omega_e0 / g (hydro.drift.Drift.tau)
         U = m0.course_speed
-        tau = m0.drift.tau(c.omega + U * (math.cos(psi) * self._k_cos + math.sin(psi) * self._k_sin), U, m0.g)
-        n = b.size
-        bw, bt = b * w, b * tau
-        for q, v in enumerate((b, bw, bt, bt * w)):
-            coef[2 * q * n:(2 * q + 1) * n] = v.real
-            coef[(2 * q + 1) * n:(2 * q + 2) * n] = v.imag
-        return coef @ R
+        V0_over_g = m0.drift.lateral_velocity(U) / m0.g
+        for _ in range(2):
+            if self._cells is not None:
+                slope, offset, R, coef = self._cells
+                phase, F = _wave_forces(m0._phase, c.omega, self._k_cos, self._k_sin, vn, ve, h, amp, slope, offset,
+                                        psi, U, V0_over_g, R, coef)
+                if F.size:
+                    return phase, F
+            self._cells = self._gather_cells(psi, c)
+        raise RuntimeError("the chi cells of the wave components could not be gathered")   # pragma: no cover
 
     def _gather_cells(self, psi: float, c):
         """The chi cells of the components at heading psi: (slope, offset) of the cell position w = slope psi +
@@ -197,6 +250,15 @@ class ModelStack:
             R[2 * q * n:(2 * q + 1) * n] = B.real
             R[(2 * q + 1) * n:(2 * q + 2) * n] = -B.imag
         return slope, offset, R, np.empty(8 * n)
+
+    def wave_elevation(self) -> float:
+        """The wave elevation at the ship's origin now (the models share it): from the last step together, or
+        model 0's own."""
+        m0 = self.models[0]
+        e = self._elevation
+        if e is not None and e[0] == m0.t and m0._phase is self._phase:
+            return float(e[1])
+        return m0.wave_elevation()
 
     def blend(self, weights: np.ndarray, values=None) -> np.ndarray:
         """sum_k weights_k values_k over the models (the speed interpolation of a steered ship): values a list of
