@@ -4,7 +4,8 @@
 
 Prints, per step and as a real-time factor: the manoeuvring model alone, the steered ship in calm water and in an
 irregular sea (JONSWAP Hs 3 m, Tp 10 s, 200 components, waves from the port beam) during a 10 deg turning circle,
-with the number of table speeds (seakeeping models stepped per step), and the machine's load average. Figures are
+with the number of table speeds (seakeeping models stepped per step), whether the kernels are compiled
+(hydro.compiled; HYDRO_JIT=0 runs them interpreted) and the machine's load average. Figures are
 printed, never asserted (goal: >= 1000x real time per step)."""
 
 from __future__ import annotations
@@ -26,11 +27,19 @@ def main():
     from hydro.manoeuvring import ManoeuvringModel
     from hydro.timedomain.simulation import IrregularSeaSpec
 
-    print(f"load average {os.getloadavg()[0]:.2f} ({os.cpu_count()} cores)")
+    from hydro.compiled import COMPILED
+
+    print(f"load average {os.getloadavg()[0]:.2f} ({os.cpu_count()} cores); kernels "
+          f"{'compiled (numba)' if COMPILED else 'interpreted (HYDRO_JIT=0 or no numba)'}")
     t0 = time.perf_counter()
     sim = SteeredShipSimulation.from_file(args.tables, dt=args.dt)
     print(f"set-up (memory fits of {sim.speeds.size} table speeds, cached per table content): "
           f"{time.perf_counter() - t0:.1f} s")
+    t0 = time.perf_counter()
+    sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=270.0), ramp_s=0.0)
+    sim.set_rudder(math.radians(10.0))
+    sim.advance_to(10 * args.dt)    # the kernels' first calls: compiled (or loaded from numba's cache) here
+    print(f"first steps (kernels compiled or loaded): {time.perf_counter() - t0:.2f} s")
     n = int(round(args.duration / args.dt))
 
     def run(waves, block=False):

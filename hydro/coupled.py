@@ -34,7 +34,7 @@ import numpy as np
 from hydro.limits import check_advance_steps
 from hydro.manoeuvring import (ManoeuvringModel, SeakeepingInputs, load_coefficients, loading_from_ship,
                                seakeeping_inputs)
-from hydro.manoeuvring.model import son_nomoto_rk4
+from hydro.manoeuvring.model import son_nomoto_rk4, son_nomoto_run
 from hydro.drift import Drift
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
@@ -109,6 +109,7 @@ class SteeredShipSimulation:
             raise InputError("the table's speeds must increase with the Froude number index")
         if len(memories) != self.speeds.size:
             raise InputError(f"{len(memories)} memory fits for {self.speeds.size} table speeds")
+        self._speed_list = self.speeds.tolist()
         self.manoeuvring = ManoeuvringModel(coefficients)
         self.manoeuvring.check_dt(self.dt)
         heading = check_angle("heading_deg", heading_deg)
@@ -231,15 +232,17 @@ class SteeredShipSimulation:
     def _apply_course(self):
         """The mean course of the manoeuvring state to every seakeeping model (clamped for the coefficients)."""
         sk = self._course_inputs()
-        w, clamped = speed_weights(self.speeds, sk.U)
-        self._warn("speed", clamped, lambda: f"t = {self.t:.2f} s: speed {sk.U:.3f} m/s outside the table's speeds "
-                                             f"{self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the wave-frequency "
-                                             "coefficients are those of the nearest table speed")
+        w, clamped = speed_weights(self._speed_list, sk.U)
+        if clamped or self._excursion["speed"]:
+            self._warn("speed", clamped, lambda: f"t = {self.t:.2f} s: speed {sk.U:.3f} m/s outside the table's "
+                                                 f"speeds {self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the "
+                                                 "wave-frequency coefficients are those of the nearest table speed")
         lim = self._max_drift_deg
         b = sk.beta0_deg
-        self._warn("drift", abs(b) > lim, lambda: f"t = {self.t:.2f} s: drift angle {b:.2f} deg beyond the table's "
-                                                  f"+-{lim:g} deg: the wave-frequency model uses "
-                                                  f"{math.copysign(lim, b):g} deg")
+        if abs(b) > lim or self._excursion["drift"]:
+            self._warn("drift", abs(b) > lim, lambda: f"t = {self.t:.2f} s: drift angle {b:.2f} deg beyond the "
+                                                      f"table's +-{lim:g} deg: the wave-frequency model uses "
+                                                      f"{math.copysign(lim, b):g} deg")
         b = max(-lim, min(lim, b))
         if not sk.U > 0:
             raise InputError(f"t = {self.t:.2f} s: speed {sk.U!r} m/s: the seakeeping model needs a forward speed > 0")
@@ -268,7 +271,7 @@ class SteeredShipSimulation:
             xs = tuple(self.state.tolist())
             c0, c1 = self.command.tolist()      # checked by set_rudder / set_rpm
             m = self.manoeuvring
-            if xs[0] > 0.0 and xs[9] > 0.0 and all(map(math.isfinite, xs)) and h <= m.max_step:
+            if xs[0] > 0.0 and xs[9] > 0.0 and math.isfinite(sum(xs)) and h <= self.dt:   # dt: checked by m
                 self.state = np.array(son_nomoto_rk4(xs, c0, c1, h, m.kernel_constants))   # = m.step
             else:
                 self.state = m.step(self.state, self.command, h)    # its error names what is wrong
@@ -281,6 +284,19 @@ class SteeredShipSimulation:
         self.state[4] += h * (u * math.sin(psi) + v * math.cos(psi))
         self.state[5] = psi + h * r
         self._held = self.state.copy()
+
+    def _run_manoeuvring(self, states: np.ndarray):
+        """len(states) steps of dt of the manoeuvring model (commands held), each step's state into `states`."""
+        xs = tuple(self.state.tolist())
+        c0, c1 = self.command.tolist()
+        if self._held is None and xs[0] > 0.0 and xs[9] > 0.0 and math.isfinite(sum(xs)):
+            son_nomoto_run(xs, c0, c1, self.dt, self.manoeuvring.kernel_constants, states)
+            if np.all(np.isfinite(states)) and np.all(states[:, 0] > 0.0):
+                self.state = states[-1].copy()
+                return
+        for k in range(len(states)):   # held course, or a state the checked step must name
+            self._step_manoeuvring(self.dt)
+            states[k] = self.state
 
     def advance_to(self, t_end: float) -> SteeredOutputs:
         """Advance to t_end (>= t) in steps of dt (a shorter last step if needed)."""
@@ -298,10 +314,16 @@ class SteeredShipSimulation:
             self._step_seakeeping(t_next, h)
         return self.outputs()
 
+    def _no_fade(self) -> bool:
+        for s in self.wave_models:
+            if s._fade_end is not None:
+                return False
+        return True
+
     def _step_seakeeping(self, t_next: float, h: float):
         """Every table speed's seakeeping model one step of h to t_next: together (ModelStack.step), or each by
         itself while a cross-fade of the sea state runs."""
-        if not (all(s._fade_end is None for s in self.wave_models) and self._stack.step(t_next, h)):
+        if not (self._no_fade() and self._stack.step(t_next, h)):
             for s in self.wave_models:
                 s.advance_to(t_next, outputs=False)
         self.t = t_next
@@ -309,9 +331,11 @@ class SteeredShipSimulation:
     def run(self, duration: float, block_s: float = 1.0) -> dict:
         """Advance `duration` s in whole steps of dt, recording every step: the mean course is handed to the
         seakeeping models once per block of block_s seconds (held over the block) while the manoeuvring model and
-        the seakeeping models step every dt (all table speeds together, hydro.timedomain.stack) with the commands
-        held. The same as advance_to step by step when block_s = dt; with longer blocks the course the waves see
-        lags by up to a block (a heading change of r block_s: 0.5 deg in a 10-deg turn of the S-175 at 1 s).
+        the seakeeping models step every dt with the commands held: the manoeuvring model's steps of a block in one
+        kernel call (son_nomoto_run), all table speeds' steps of a block together (ModelStack.run: the exciting
+        forces of the block from one product). The same as advance_to step by step when block_s = dt; with longer
+        blocks the course the waves see lags by up to a block (a heading change of r block_s: 0.5 deg in a 10-deg
+        turn of the S-175 at 1 s).
         Returns arrays per step: t, manoeuvring_state (n, 10), motions (n, 5) and velocities (n, 5) of the
         wave-frequency motion, and wave_elevation (n,)."""
         duration = check_finite("duration", duration)
@@ -325,15 +349,26 @@ class SteeredShipSimulation:
                "velocities": np.empty((n, 5)), "wave_elevation": np.empty(n)}
         wf = np.empty((n, 10))
         dt = self.dt
-        for k in range(n):
-            if k % per_block == 0:
-                self._apply_course()
-            self._step_manoeuvring(dt)
-            self._step_seakeeping(self.t + dt, dt)
-            out["t"][k] = self.t
-            out["manoeuvring_state"][k] = self.state
-            wf[k] = self._stack.blend(self.weights)
-            out["wave_elevation"][k] = self._stack.wave_elevation()
+        done = 0
+        while done < n:
+            m = min(per_block, n - done)
+            self._apply_course()
+            rows = slice(done, done + m)
+            self._run_manoeuvring(out["manoeuvring_state"][rows])
+            res = self._stack.run(m) if self._no_fade() else None
+            if res is None:            # a cross-fade running (or models out of step): each step by itself
+                for k in range(done, done + m):
+                    self._step_seakeeping(self.t + dt, dt)
+                    out["t"][k] = self.t
+                    wf[k] = self._stack.blend(self.weights)
+                    out["wave_elevation"][k] = self._stack.wave_elevation()
+            else:
+                t, qs, eta = res
+                self.t = float(t[-1])
+                out["t"][rows] = t
+                wf[rows] = np.einsum("k,jkc->jc", self.weights, qs)
+                out["wave_elevation"][rows] = eta
+            done += m
         out["motions"][:] = wf[:, 0:5]
         out["velocities"][:] = wf[:, 5:10]
         return out

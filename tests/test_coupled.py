@@ -362,6 +362,44 @@ def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_s
     assert np.all(np.abs(a - b).max(axis=0) <= 1e-9 * scale), np.abs(a - b).max(axis=0) / scale
 
 
+def test_a_block_of_steps_together_equals_the_steps_one_by_one(multi_speed_path):
+    """ModelStack.run(m): m steps of every table speed with the course held, the forces of the whole block from one
+    product, equal (to rounding) to m calls of ModelStack.step: inside the sea's ramp (gains changing over the
+    block), across its end, and later in a turn (drift, heading and speed off the table's nodes), in a
+    short-crested sea."""
+    from hydro.timedomain.simulation import IrregularSeaSpec
+
+    sims = [SteeredShipSimulation.from_file(multi_speed_path, dt=0.1) for _ in range(2)]
+    for sim in sims:
+        sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=250.0, n_frequencies=24, n_directions=5,
+                                       spreading_s=2.0, seed=3), ramp_s=5.0)
+        sim.set_rudder(math.radians(20.0))
+    a, b = (s._stack for s in sims)
+    for phase, blocks in (("ramp", (30, 1, 45)), ("turn", (20, 37))):
+        if phase == "turn":
+            for sim in sims:
+                sim.advance_to(60.0)        # turning, drifting, slowing down: a new course
+        for sim in sims:
+            sim._apply_course()
+        assert abs(sims[0].wave_models[0].model.drift.beta0_deg) > 0.5 or phase == "ramp"
+        for block in blocks:
+            t, qs, eta = a.run(block)
+            ref = []
+            for _ in range(block):
+                assert b.step()
+                ref.append((b.models[0].t, np.stack([m.state[:10] for m in b.models]), b.wave_elevation()))
+            assert np.allclose(t, [r[0] for r in ref], rtol=0, atol=1e-9)
+            q_ref = np.array([r[1] for r in ref])
+            assert np.all(np.abs(qs - q_ref) <= 1e-9 * np.abs(q_ref).max(axis=(0, 1))), phase
+            e_ref = np.array([r[2] for r in ref])
+            assert np.abs(e_ref).max() > 0.0 and np.allclose(eta, e_ref, rtol=0, atol=1e-9 * np.abs(e_ref).max())
+        for ma, mb in zip(a.models, b.models):
+            assert np.allclose(ma.state, mb.state, rtol=0, atol=1e-9 * np.abs(mb.state).max())
+            assert np.allclose(ma._phase, mb._phase, rtol=0, atol=1e-9)
+            assert ma.north == pytest.approx(mb.north, rel=1e-12) and ma.east == pytest.approx(mb.east, abs=1e-6)
+            assert ma.t == pytest.approx(mb.t, abs=1e-9)
+
+
 def test_the_speeds_memory_fits_in_threads_equal_the_fits_one_by_one(multi_speed_path):
     """load_model_data_all: the fits of the table's speeds computed in two threads (one BLAS thread) are the fits
     of load_model_data one by one (the same code on the same table: equal to rounding)."""

@@ -136,6 +136,17 @@ def son_nomoto_rk4(x, c0, c1, dt, k):
             min(y[9], shaft_max_rpm))
 
 
+@kernel
+def son_nomoto_run(x, c0, c1, dt, k, out):
+    """len(out) steps of son_nomoto_rk4 from x with the command held; out (m, 10) receives the state after each
+    step. Returns the last state (a 10-tuple)."""
+    for j in range(out.shape[0]):
+        x = son_nomoto_rk4(x, c0, c1, dt, k)
+        for i in range(10):
+            out[j, i] = x[i]
+    return x
+
+
 class ManoeuvringModel:
     """Son & Nomoto (1982) 4-DOF manoeuvring model of one coefficient set (``ManoeuvringCoefficients``)."""
 

@@ -54,6 +54,22 @@ def _linear_step(W, X, S):
 
 
 @kernel
+def _linear_run(W, X, F, Q):
+    """m steps of _linear_step with the forces F (m, K, 5) of the steps' ends; X (K, n + 10) holds the start
+    [s; F_prev; -]; Q (m, K, 10) receives (q, qd) of every model after every step. Returns the final S (K, n + 5)."""
+    K, n = W.shape[0], W.shape[1]
+    S = np.empty((K, n + 5))
+    for j in range(F.shape[0]):
+        for k in range(K):
+            X[k, n + 5:] = F[j, k]
+            S[k, :n] = np.dot(W[k], X[k])
+            S[k, n:] = F[j, k]
+            Q[j, k] = S[k, :10]
+        X[:, :n + 5] = S
+    return S
+
+
+@kernel
 def _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0_over_g, R, coef):
     """The phases after a step of h and the exciting forces Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of every model
     (ModelStack._forces): theta_k += h (omega_k + vn nu_k cos mu_k + ve nu_k sin mu_k), b_k = amp_k e^{i theta_k},
@@ -208,6 +224,73 @@ class ModelStack:
                 m._phase = phase
         self._phase = phase
         return True
+
+    def run(self, m: int):
+        """m steps of dt of every model together with the mean course held (the models' heading, drift and speed
+        as set): the phases advance by the same increment every step, so the exciting forces of all m steps come from
+        one matrix product, and the linear steps from one kernel call (_linear_run). The same as m calls of step()
+        (to rounding). Returns (t (m,), qs (m, K, 10): each model's (q, qd) after each step, eta (m,): the wave
+        elevation at the ship's origin), or None (nothing done) when the models must step by themselves."""
+        if not self.steppable() or m < 1:
+            return None
+        ms = self.models
+        m0 = ms[0]
+        h = self.dt
+        K = len(ms)
+        W = self._system(h)
+        FF = self._sea()
+        vn, ve = m0._course_velocity()
+        j = np.arange(1, m + 1)
+        t = m0.t + h * j
+        if FF is None:
+            F = np.zeros((m, K, 5))
+            eta = np.zeros(m)
+            phase = None
+        else:
+            c = m0._components
+            psi = m0.heading
+            if self._cells is None or not self._in_cells(psi):
+                self._cells = self._gather_cells(psi, c)
+            slope, offset, R, _ = self._cells
+            w = slope * psi + offset
+            U = m0.course_speed
+            tau = m0.drift.lateral_velocity(U) / m0.g * (c.omega + U * (math.cos(psi) * self._k_cos
+                                                                           + math.sin(psi) * self._k_sin))
+            phases = m0._phase + np.multiply.outer(j * h, c.omega + vn * self._k_cos + ve * self._k_sin)
+            amp = m0._amplitudes(t) if m0._sea is not None and t[0] < m0._sea.steady_after else m0._amplitudes(t[-1])
+            br, bi = amp * np.cos(phases), amp * np.sin(phases)
+            coef = np.concatenate([br, bi, br * w, bi * w, br * tau, bi * tau, br * tau * w, bi * tau * w], axis=1)
+            F = (coef @ R).reshape(m, K, 5)
+            eta = br.sum(axis=1)
+            phase = phases[-1].copy()
+        n = self._n
+        X = self._X
+        S = self._S
+        if S is None or not all(m_.state.base is S and m_._F_prev.base is S for m_ in ms) or S.shape[1] != n + 5:
+            for k, m_ in enumerate(ms):
+                X[k, :m_.state.size] = m_.state
+                X[k, n:n + 5] = m_._F_prev
+        else:
+            X[:, :n + 5] = S
+        qs = np.empty((m, K, 10))
+        S = self._S = _linear_run(W, X, F, qs)
+        for k, m_ in enumerate(ms):
+            m_.state = S[k, :m_.state.size]
+            m_._F_prev = S[k, n:]
+            m_.t = float(t[-1])
+            m_.north += vn * h * m
+            m_.east += ve * h * m
+            if phase is not None:
+                m_._phase = phase
+        self._phase = phase
+        if phase is not None:
+            self._elevation = (float(t[-1]), float(eta[-1]))
+        return t, qs, eta
+
+    def _in_cells(self, psi: float) -> bool:
+        slope, offset = self._cells[0], self._cells[1]
+        w = slope * psi + offset
+        return bool(w.min() >= 0.0 and w.max() <= 1.0)
 
     def _forces(self, h: float, vn: float, ve: float, amp: np.ndarray, m0):
         """The phases after a step of h and Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of every model, (5 K,)
