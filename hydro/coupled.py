@@ -316,7 +316,7 @@ class SteeredShipSimulation:
 
     def _no_fade(self) -> bool:
         for s in self.wave_models:
-            if s._fade_end is not None:
+            if s.fading:
                 return False
         return True
 

@@ -390,6 +390,11 @@ class ShipSimulation:
         self.model.set_sea_state_with_ramp(sea)
         self.spec = spec
 
+    @property
+    def fading(self) -> bool:
+        """True while a cross-fade between two sea states runs (its end replaces the components)."""
+        return self._fade_end is not None
+
     def _collapse_fade(self):
         """After a cross-fade has finished, drop the faded-out components (their gain is 0). A change arriving during
         a fade keeps the running fade as the 'before' of the next one (CrossFade chains)."""
