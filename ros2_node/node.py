@@ -237,6 +237,18 @@ def _stamp(ns: int) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
+@dataclasses.dataclass
+class _Frame:
+    """The publication of grid point k: the model's outputs there, their ENU form, the IMU outputs, and the
+    serialised messages stamped stamp_ns (ShipMotionNode._serialize)."""
+    k: int
+    outputs: object
+    enu: object
+    imu: object
+    stamp_ns: int | None = None
+    messages: list = dataclasses.field(default_factory=list)
+
+
 class ShipMotionNode(Node):
     """Publishes ~/odom (nav_msgs/Odometry), ~/pose (geometry_msgs/PoseStamped), ~/imu (sensor_msgs/Imu),
     ~/wave_elevation (geometry_msgs/PointStamped) and ~/events (std_msgs/String, JSON), /tf (tf2_msgs/TFMessage)
@@ -335,6 +347,7 @@ class ShipMotionNode(Node):
         self._failures = 0          # callbacks that raised (logged, state kept)
         self._pending: dict = {}
         self._k = -1                # last tick done
+        self._ahead = None          # the publication of grid point _k + 1, prepared by tick _k (_Frame)
         self.start_ns = None        # stamp of model time 0
         self.finished = False
         self.late_ticks = 0         # real-time ticks that came so late that grid points were not published
@@ -664,18 +677,29 @@ class ShipMotionNode(Node):
                 break
 
     def tick(self, k: int):
-        """Advance through every grid point up to k, publish the state at k, then apply the pending inputs."""
+        """Publish the state at grid point k, apply the pending inputs, then advance to k + 1 and prepare its
+        publication for the next tick (latency hiding: the timer's call publishes at once, the model's step and the
+        serialisation follow it). Grid points between the last tick and k (a late real-time call) are advanced
+        through without publishing them. The operations on the model, per grid point j, are those of stepping
+        without the look-ahead: advance_to(t_j); if j == k, publish, apply the pending inputs; _turn() (the
+        cmd_velocity mode); only the advance to t_(k+1) and the outputs there are done at the end of tick k instead
+        of at the start of tick k + 1 (nothing else acts on the model in between: inputs only queue)."""
         for j in range(self._k + 1, k + 1):
-            out = self.sim.advance_to(j / self.rate_hz)
+            frame, self._ahead = self._ahead, None
+            if frame is None or frame.k != j:   # the first tick, after a failure, or a skipped grid point
+                frame = None
+                out = self.sim.advance_to(j / self.rate_hz)
             if j == k:
                 self._k = k
-                self._publish(out, self._stamp_ns(k))
+                self._publish(frame if frame is not None else self._prepare(k, out), self._stamp_ns(k))
                 self._apply_pending(k)
             if not self.steered:
                 self._turn()
         self._k = k
         if self.k_end is not None and k >= self.k_end:
             self.stop("duration")
+        elif not self.finished:   # the next grid point, ready for the next tick
+            self._ahead = self._prepare(k + 1, self.sim.advance_to((k + 1) / self.rate_hz))
 
     def _turn(self):
         """The mean course over the next grid interval: towards a heading_deg target at max_turn_rate, else at the
@@ -734,16 +758,26 @@ class ShipMotionNode(Node):
         now = self._now_ns()
         self.log.write(self._channels[pub], data, now, now if stamp_ns is None else stamp_ns)
 
-    def _publish(self, o, stamp_ns: int):
-        self.last_outputs = o
+    def _prepare(self, k: int, o) -> "_Frame":
+        """The publication of grid point k from the model's outputs o there (taken right after advance_to(t_k),
+        before any input or turn of tick k): ENU pose and twist, the IMU (the turn rate of the interval that led to
+        t_k) and every message serialised, stamped for the present start stamp."""
         e = ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
         if self.steered:   # o.r is the manoeuvring yaw rate + the wave-frequency one
             imu = self.sim.imu(outputs=o)
         else:
             imu = self.sim.imu(turn_rate=-self.turn_rate, outputs=o)   # the model's NED turn sense
+        frame = _Frame(k, o, e, imu)
+        self._serialize(frame, self._stamp_ns(k))
+        return frame
+
+    def _serialize(self, frame: "_Frame", stamp_ns: int):
+        """frame's messages stamped stamp_ns: [(publisher or None for the log only, log channel, CDR bytes)]."""
+        o, e, imu = frame.outputs, frame.enu, frame.imu
         st = _stamp(stamp_ns)
+        out = []
         if self.clock_pub is not None:
-            self._send(self.clock_pub, ClockMsg(clock=st), stamp_ns)
+            out.append((self.clock_pub, self._channels[self.clock_pub], serialize_message(ClockMsg(clock=st))))
         od, ps, wv, im, tf = self._odom, self._pose, self._wave, self._imu, self._tf
         od.header.stamp = ps.header.stamp = wv.header.stamp = im.header.stamp = tf.header.stamp = st
         pos, ori = od.pose.pose.position, od.pose.pose.orientation
@@ -761,21 +795,29 @@ class ShipMotionNode(Node):
         t, r = tf.transform.translation, tf.transform.rotation
         t.x, t.y, t.z = e.position
         r.x, r.y, r.z, r.w = e.orientation
-        self._send(self.odom_pub, od, stamp_ns)
-        self._send(self.pose_pub, ps, stamp_ns)
-        self._send(self.imu_pub, im, stamp_ns)
-        self._send(self.wave_pub, wv, stamp_ns)
+        for pub, msg in ((self.odom_pub, od), (self.pose_pub, ps), (self.imu_pub, im), (self.wave_pub, wv)):
+            out.append((pub, self._channels[pub], serialize_message(msg)))
         if self.tf_pub is not None:
-            tfm = TFMessage(transforms=[tf])
-            self.tf_pub.publish(tfm)
-            data = serialize_message(tfm)
+            out.append((self.tf_pub, self._tf_channel, serialize_message(TFMessage(transforms=[tf]))))
         else:
-            data = self._tf_serialize({"transforms": [tf]})
-        self.log.write(self._tf_channel, data, self._now_ns(), stamp_ns)
+            out.append((None, self._tf_channel, self._tf_serialize({"transforms": [tf]})))
         if self.actuator_pubs:
             for name, value in (("rudder_angle", o.rudder_angle), ("shaft_rpm", o.shaft_rpm), ("speed", o.speed),
                                 ("drift_angle", o.drift_angle)):
-                self._send(self.actuator_pubs[name], Float64(data=float(value)), stamp_ns)
+                pub = self.actuator_pubs[name]
+                out.append((pub, self._channels[pub], serialize_message(Float64(data=float(value)))))
+        frame.stamp_ns, frame.messages = stamp_ns, out
+
+    def _publish(self, frame: "_Frame", stamp_ns: int):
+        """Publish and log a prepared frame, stamped stamp_ns (re-serialised if the grid's start stamp moved since
+        it was prepared: a clock jump); log_time of each record as in _send."""
+        if frame.stamp_ns != stamp_ns:
+            self._serialize(frame, stamp_ns)
+        self.last_outputs = frame.outputs
+        for pub, channel, data in frame.messages:
+            if pub is not None:
+                pub.publish(data)
+            self.log.write(channel, data, self._now_ns(), stamp_ns)
 
     def _event(self, d: dict):
         d.setdefault("k", self._k)
