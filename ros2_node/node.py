@@ -3,11 +3,16 @@
     ship-motion-node --ros-args -p tables:=out/s175_fn015.npz -p rate_hz:=50.0 -p waves.kind:=jonswap
 
 Topics, frames, parameters and the MCAP log: ros2_node/README.md. In short: every tick k of the publishing grid
-(model time t_k = k / rate_hz, stamp = start stamp + t_k) the model is advanced to t_k and the pose, twist, IMU
-(ShipSimulation.imu: specific force incl. gravity, FLU), wave elevation and the odom -> base_link transform AT t_k
-are published (the transform to the MCAP log only, unless tf2_msgs is importable); inputs received since the
-previous tick (cmd_velocity, parameters) are applied after that tick's publication, i.e. from model time t_k on,
-and announced on ~/events with their k. Every callback is guarded: a failure is logged, the state kept.
+(model time t_k = k / rate_hz, stamp = start stamp + t_k) publishes the pose, twist, IMU (ShipSimulation.imu:
+specific force incl. gravity, FLU), wave elevation and the odom -> base_link transform AT t_k (the transform to
+the MCAP log only, unless tf2_msgs is importable); inputs received since the previous tick (cmd_velocity,
+parameters) are applied after that tick's publication, i.e. from model time t_k on, and announced on ~/events with
+their k. Latency hiding: the state published at tick k was computed (advance_to(t_k), outputs, IMU, serialised
+messages) at the end of tick k-1, after that tick's inputs; the timer's call publishes first, then applies the
+inputs and advances to t_(k+1). The model sees the same calls in the same order as stepping at the tick itself
+(ShipMotionNode.tick), so the published sequence is the same; between ticks the model is one grid point ahead of
+the last publication (last_outputs is the published state). Every callback is guarded: a failure is logged, the
+state kept.
 
 steering:=rudder: the model is hydro.coupled.SteeredShipSimulation (manoeuvring model + seakeeping), driven by
 ~/cmd_rudder [rad, + to starboard] and ~/cmd_propeller_rpm [rpm] (std_msgs/Float64), with the actuator state
@@ -751,8 +756,9 @@ class ShipMotionNode(Node):
 
     # ------------------------------------------------------------------ output
     def _send(self, pub, msg, stamp_ns: int | None = None):
-        """Publish and log: log_time = the node's clock now (one clock for every record of the file, so log
-        times never decrease), publish_time = the message's stamp (outputs) or the same now (events)."""
+        """Publish and log (events; a tick's outputs: _publish): log_time = the node's clock now (one clock for
+        every record of the file, so log times never decrease), publish_time = stamp_ns if given, else the same
+        now."""
         data = serialize_message(msg)
         pub.publish(data)
         now = self._now_ns()
