@@ -6,11 +6,16 @@
    (same machine, same system clock; includes the timer's lateness, serialisation, DDS and the subscriber's
    executor), and the node's own timer lateness |callback time - nominal tick time| (its stop event).
    Goal: p99 jitter <= 2 ms.
-2. Faster than real time (in-process, run_demo): the achieved real-time factor at 20 Hz and 100 Hz output, and the
+2. --publish-delay N: in process, N ticks with the caller as the clock (ShipMotionNode.step, real-time mode, no
+   timer): the time from entering tick() to the ~/odom publication, wall (perf_counter) and this thread's CPU time
+   (thread_time: less sensitive to a loaded machine), drift -5 deg and, with --steered-tables, steering:=rudder on a
+   10 deg rudder. The part of the subscriber's latency that the node's own computation adds.
+3. Faster than real time (in-process, run_demo): the achieved real-time factor at 20 Hz and 100 Hz output, and the
    model's own factor (ShipSimulation.advance_to on the same grid, no ROS) for comparison.
 
 Run: .venv/bin/python bench/bench_ros2.py [--tables out/s175_fn015.npz] [--seconds 20] [--ftrt-duration 600]
      [--steered-tables out/s175_five_speeds.npz] (also the real-time case with steering:=rudder, turning)
+     [--publish-delay 3000] (only the in-process publish delay)
      [--fifo 10] (also the real-time case with the node under SCHED_FIFO: what the timer can do when the other
      processes of a loaded machine cannot preempt it)
 """
@@ -114,6 +119,50 @@ def realtime(tables, seconds, rate=100.0, fifo=0, steered=False):
               f"(n = {tl['n']}), skipped ticks {stop['late_ticks']}")
 
 
+def publish_delay(tables, ticks, steered=False):
+    from rclpy.parameter import Parameter
+    from rclpy.serialization import serialize_message
+
+    from ros2_node.node import ShipMotionNode, init_context
+
+    tmp = tempfile.mkdtemp()
+    ctx = init_context(DOMAIN)
+    params = [Parameter("tables", value=tables), Parameter("mcap_path", value=os.path.join(tmp, "delay.mcap")),
+              Parameter("rate_hz", value=100.0), Parameter("waves.kind", value="jonswap"),
+              Parameter("waves.hs", value=3.0), Parameter("waves.tp", value=10.0),
+              Parameter("waves.direction_deg", value=270.0),
+              Parameter("steering", value="rudder") if steered else Parameter("drift_deg", value=-5.0)]
+    node = ShipMotionNode(context=ctx, parameter_overrides=params)
+    node.timer.cancel()   # this function is the clock
+    entered, delays = [], []
+    tick, publish = node.tick, node.odom_pub.publish
+
+    def timed_tick(k):
+        entered.append((time.perf_counter(), time.thread_time()))
+        tick(k)
+
+    def timed_publish(msg):
+        w, c = time.perf_counter(), time.thread_time()
+        delays.append(((w - entered[-1][0]) * 1e3, (c - entered[-1][1]) * 1e3))
+        publish(msg)
+
+    node.tick, node.odom_pub.publish = timed_tick, timed_publish
+    try:
+        if steered:
+            node.cmd_subs["cmd_rudder"].callback(serialize_message(Float64(data=math.radians(10.0))))
+        for _ in range(ticks):
+            node.step()
+    finally:
+        node.stop("bench done")
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    d = np.array(delays[1:])   # (the first tick computes t = 0 in any case)
+    print(f"publish delay, tick() entered -> ~/odom published, {ticks} ticks at 100 Hz, "
+          f"{'steering:=rudder, 10 deg rudder' if steered else 'drift -5 deg'} (in process):")
+    print(f"  wall:       {_pct(d[:, 0])}")
+    print(f"  thread CPU: {_pct(d[:, 1])}")
+
+
 def ftrt(tables, duration):
     tmp = tempfile.mkdtemp()
     for rate in (20.0, 100.0):
@@ -149,6 +198,8 @@ def main():
                     help="also run the real-time case with the node under SCHED_FIFO priority PRIO (chrt -f; needs "
                          "CAP_SYS_NICE)")
     ap.add_argument("--skip-ftrt", action="store_true")
+    ap.add_argument("--publish-delay", type=int, default=0, metavar="N",
+                    help="only the in-process publish delay over N ticks (drift, and steered with --steered-tables)")
     ap.add_argument("--steered-tables", metavar="T.npz",
                     help="also the real-time case with steering:=rudder on this multi-speed table "
                          "(e.g. out/s175_five_speeds.npz of the main job)")
@@ -156,6 +207,11 @@ def main():
     tables = os.path.abspath(args.tables)
     if not os.path.isfile(tables):
         raise SystemExit(f"{tables}: no such table file (run `hydro demo` or pass --tables)")
+    if args.publish_delay:
+        publish_delay(tables, args.publish_delay)
+        if args.steered_tables:
+            publish_delay(os.path.abspath(args.steered_tables), args.publish_delay, steered=True)
+        return
     realtime(tables, args.seconds)
     if args.fifo:
         realtime(tables, args.seconds, fifo=args.fifo)
