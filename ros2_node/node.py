@@ -691,7 +691,8 @@ class ShipMotionNode(Node):
         of at the start of tick k + 1 (nothing else acts on the model in between: inputs only queue)."""
         for j in range(self._k + 1, k + 1):
             frame, self._ahead = self._ahead, None
-            if frame is None or frame.k != j:   # the first tick, after a failure, or a skipped grid point
+            if frame is None or frame.k != j:   # nothing prepared for j: the first tick, a late tick's later grid
+                #                                   points, or the look-ahead failed
                 frame = None
                 out = self.sim.advance_to(j / self.rate_hz)
             if j == k:
