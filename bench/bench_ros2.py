@@ -2,8 +2,10 @@
 (Hs 3 m, Tp 10 s, 200 components), drift -5 deg.
 
 1. Real time at 100 Hz (wall clock), the node as a separate process, for --seconds: the interval jitter
-   |receive interval - 10 ms| measured in a subscriber in this process, the latency receive time - header stamp
-   (same machine, same system clock; includes the timer's lateness, serialisation, DDS and the subscriber's
+   |receive interval - 10 ms| measured in a subscriber in this process, at three places: its Python callback
+   (time.time_ns()), its DDS layer (the message info's received_timestamp, before this process's executor runs)
+   and the node's DDS writer (source_timestamp: the node's publication times); the latency receive time - header
+   stamp (same machine, same system clock; includes the timer's lateness, serialisation, DDS and the subscriber's
    executor), and the node's own timer lateness |callback time - nominal tick time| (its stop event).
    Goal: p99 jitter <= 2 ms.
 2. --publish-delay N: in process, N ticks with the caller as the clock (ShipMotionNode.step, real-time mode, no
@@ -68,8 +70,12 @@ def realtime(tables, seconds, rate=100.0, fifo=0, steered=False):
     rclpy.init(context=ctx, domain_id=DOMAIN)
     node = rclpy.create_node("bench_listener", context=ctx)
     rx = []
+    # with the message info: the writer's source timestamp (when the node's DDS writer sent it) and the reader's
+    # received timestamp (when this process's DDS layer received it, before the Python executor ran the callback)
     node.create_subscription(Odometry, "/ship_motion/odom",
-                             lambda m: rx.append((time.time_ns(), m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)),
+                             lambda m, info: rx.append((time.time_ns(), m.header.stamp.sec * 10**9
+                                                        + m.header.stamp.nanosec, info["source_timestamp"],
+                                                        info["received_timestamp"])),
                              100)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
@@ -99,8 +105,10 @@ def realtime(tables, seconds, rate=100.0, fifo=0, steered=False):
         node.destroy_node()
         rclpy.shutdown(context=ctx)
         th.join(timeout=2)
-    recv = np.array([r for r, _ in sample], dtype=np.int64)
-    stamps = np.array([s for _, s in sample], dtype=np.int64)
+    recv = np.array([r[0] for r in sample], dtype=np.int64)
+    stamps = np.array([r[1] for r in sample], dtype=np.int64)
+    source = np.array([r[2] for r in sample], dtype=np.int64)
+    received = np.array([r[3] for r in sample], dtype=np.int64)
     period_ms = 1e3 / rate
     jitter = np.abs(np.diff(recv) * 1e-6 - period_ms)
     latency = (recv - stamps) * 1e-6
@@ -109,7 +117,13 @@ def realtime(tables, seconds, rate=100.0, fifo=0, steered=False):
           f"{f' (node under chrt -f {fifo})' if fifo else ''}:")
     print(f"  rate by receive times {(len(recv) - 1) / ((recv[-1] - recv[0]) * 1e-9):.3f} Hz, "
           f"stamps {(len(stamps) - 1) / ((stamps[-1] - stamps[0]) * 1e-9):.3f} Hz")
-    print(f"  interval jitter |dt_rx - {period_ms:g} ms|: {_pct(jitter)}")
+    print(f"  interval jitter |dt_rx - {period_ms:g} ms|: {_pct(jitter)}   (the subscriber's Python callback)")
+    if np.all(source > 0) and np.all(received > 0):
+        print(f"    of the DDS received timestamps:  {_pct(np.abs(np.diff(received) * 1e-6 - period_ms))}   "
+              "(this process's middleware, before its executor)")
+        print(f"    of the DDS source timestamps:    {_pct(np.abs(np.diff(source) * 1e-6 - period_ms))}   "
+              "(the node's writer: its publication times)")
+        print(f"  latency source - stamp:          {_pct((source - stamps) * 1e-6)}   (the node's own share)")
     print(f"  latency receive - stamp:         {_pct(latency)}")
     log = read_log(os.path.join(tmp, "bench.mcap"), topics=["/ship_motion/events"])
     stop = next((e for e in (json.loads(m.decoded.data) for m in log.messages) if e["event"] == "stop"), None)

@@ -122,6 +122,8 @@ class SteeredShipSimulation:
         self.wave_models = [ShipSimulation(tables, m, dt=self.dt, fn_index=k, heading_deg=heading)
                             for k, m in enumerate(memories)]
         self._stack = ModelStack([s.model for s in self.wave_models])  # all speeds stepped as one
+        self.manoeuvring.warm_up()   # the per-step kernels compiled (or loaded from numba's cache) now
+        self._stack.warm_up()
         self._max_drift_deg = self.wave_models[0].max_drift_deg
         self.on_warning = on_warning
         self.warnings: list[str] = []

@@ -198,6 +198,13 @@ class ManoeuvringModel:
         self.kernel_constants = tuple(tuple(tuple(f(z) for z in y) if isinstance(y, tuple) else f(y) for y in x)
                                       if isinstance(x, tuple) else f(x) for x in self.kernel_constants)
 
+    def warm_up(self):
+        """Call the kernels once (son_nomoto_rk4, son_nomoto_run) so that their compilation, or loading from numba's
+        cache, happens now and not in the first steps of a real-time run."""
+        x = tuple(self.straight_run_state(min(80.0, self.actuators.shaft_max_rpm)).tolist())
+        son_nomoto_rk4(x, 0.0, x[9], 0.01, self.kernel_constants)
+        son_nomoto_run(x, 0.0, x[9], 0.01, self.kernel_constants, np.empty((1, 10)))
+
     # ---------------------------------------------------------------- checks
     def check_state(self, state) -> np.ndarray:
         """The state as a float array (..., 10), or ValueError naming what is wrong."""

@@ -115,6 +115,19 @@ class ModelStack:
         self._system_key = self._sea_key = self._cells = self._S = self._elevation = self._phase = None
         self._dt_phis = self._sea_refs = None
 
+    @staticmethod
+    def warm_up():
+        """Call each kernel once on tiny inputs of the types a step uses, so that their compilation (or loading from
+        numba's cache, ~0.1-0.3 s) happens at set-up and not in the first steps of a real-time run."""
+        W, X, S = np.zeros((1, 12, 22)), np.zeros((1, 22)), np.empty((1, 17))   # 10 + 2 states
+        _linear_step(W, X, S)
+        _linear_run(W, X, np.zeros((1, 1, 5)), np.empty((1, 1, 10)))
+        one, fixed = np.zeros(1), np.zeros(1)
+        fixed.flags.writeable = False     # a sea state's arrays (omega; the amplitudes without a ramp) are read-only
+        for amp in (one, fixed):
+            _wave_forces(one, fixed, one, one, 0.0, 0.0, 0.05, amp, one, np.full(1, 0.5), 0.0, 1.0, 0.0,
+                         np.zeros((8, 5)), np.empty(8))
+
     # ------------------------------------------------------------------ course
     def set_course(self, heading_rad: float, drift: Drift, speed: float, v0_tolerance: float = 0.0):
         """The same checked mean course for every model (ShipMotionModel.set_checked_course), re-discretising at most
@@ -138,15 +151,20 @@ class ModelStack:
         key = tuple(id(M[0]) for M in mats)
         if self._system_key != key:
             n = max(M[0].shape[0] for M in mats)
-            W = np.zeros((len(self.models), n, n + 10))
-            for k, (Phi, G0, G1) in enumerate(mats):
+            old = self._system_key
+            if old is not None and n == self._n:       # the same order: only the changed models' blocks
+                W, changed = self._W, [k for k, (a, b) in enumerate(zip(old, key)) if a != b]
+            else:
+                W, changed = np.zeros((len(self.models), n, n + 10)), range(len(self.models))
+                self._X = np.zeros((len(self.models), n + 10))
+                self._F0 = np.zeros((len(self.models), 5))
+            for k in changed:
+                Phi, G0, G1 = mats[k]
                 nk = Phi.shape[0]
                 W[k, :nk, :nk] = Phi
                 W[k, :nk, n:n + 5] = G0
                 W[k, :nk, n + 5:] = G1
             self._W, self._n = W, n
-            self._X = np.zeros((len(self.models), n + 10))
-            self._F0 = np.zeros((len(self.models), 5))
             self._system_key = key
             self._system_refs = mats  # keeps the ids in the key unique
         self._dt_phis = [m.Phi for m in self.models] if h == self.dt else None
