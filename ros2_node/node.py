@@ -8,8 +8,9 @@ specific force incl. gravity, FLU), wave elevation and the odom -> base_link tra
 the MCAP log only, unless tf2_msgs is importable); inputs received since the previous tick (cmd_velocity,
 parameters) are applied after that tick's publication, i.e. from model time t_k on, and announced on ~/events with
 their k. Latency hiding: the state published at tick k was computed (advance_to(t_k), outputs, IMU, serialised
-messages) at the end of tick k-1, after that tick's inputs; the timer's call publishes first, then applies the
-inputs and advances to t_(k+1). The model sees the same calls in the same order as stepping at the tick itself
+messages) at the end of tick k-1, after that tick's inputs; the timer's call publishes first (every message,
+then a sched_yield for the middleware's sending threads, then the MCAP records), then applies the inputs and
+advances to t_(k+1). The model sees the same calls in the same order as stepping at the tick itself
 (ShipMotionNode.tick), so the published sequence is the same; between ticks the model is one grid point ahead of
 the last publication (last_outputs is the published state). Every callback is guarded: a failure is logged, the
 state kept.
@@ -240,6 +241,10 @@ def _check_log_path(path: str, tables: str, overwrite: bool):
 
 def _stamp(ns: int) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+#: give up the CPU for the other runnable threads (Linux, macOS: sched_yield; elsewhere nothing)
+_yield_cpu = getattr(os, "sched_yield", lambda: None)
 
 
 @dataclasses.dataclass
@@ -821,9 +826,11 @@ class ShipMotionNode(Node):
         if frame.stamp_ns != stamp_ns:
             self._serialize(frame, stamp_ns)
         self.last_outputs = frame.outputs
-        for pub, channel, data in frame.messages:
+        for pub, channel, data in frame.messages:   # every message out first: the latency-critical part
             if pub is not None:
                 pub.publish(data)
+        _yield_cpu()   # let the middleware's threads send them before the log writes and the next step take the CPU
+        for pub, channel, data in frame.messages:
             self.log.write(channel, data, self._now_ns(), stamp_ns)
 
     def _event(self, d: dict):
