@@ -30,6 +30,7 @@ from hydro.timedomain.frames import ned_to_enu
 from hydro.timedomain.simulation import ShipSimulation
 from ros2_node.mcap_log import read_log
 from ros2_node.node import ShipMotionNode, init_context, spec_from_json
+from tests.node_reference import turn_over_interval
 
 DOMAIN = 78
 RATE = 20.0
@@ -136,17 +137,8 @@ def _reference(tables, events, k_last, steered, skip_k=()):
             if "rpm_command" in ev:
                 sim.set_rpm(ev["rpm_command"])
         if not steered:
-            step = 0.0
-            if target is not None:
-                rest = (target - heading + 180.0) % 360.0 - 180.0
-                step = max(-max_step, min(max_step, rest))
-                if abs(rest) <= max_step:
-                    target = None
-            elif yaw_rate != 0.0:
-                step = -math.degrees(yaw_rate) / rate
-            turn = -math.radians(step) * rate
+            heading, target, step, turn = turn_over_interval(heading, target, yaw_rate, max_step, rate)
             if step:
-                heading = (heading + step) % 360.0
                 sim.set_heading(heading)
     return rows
 

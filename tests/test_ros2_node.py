@@ -37,6 +37,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from ros2_node.mcap_log import read_log
 from ros2_node.node import EVENTS_QOS, run_demo, spec_from_json
+from tests.node_reference import turn_over_interval
 
 BIN = os.path.dirname(sys.executable)
 NODE = os.path.join(BIN, "ship-motion-node")
@@ -180,17 +181,8 @@ def native_run(tables, events, k_last, skip_apply=(), calm=False):
                 yaw_rate, target = ev["yaw_rate"], None
             if "heading_target_deg" in ev and "heading" not in skip_apply:
                 target, yaw_rate = ev["heading_target_deg"], 0.0
-        step = 0.0
-        if target is not None:         # towards the target the shorter way, at most max_step per interval
-            rest = (target - heading + 180.0) % 360.0 - 180.0
-            step = max(-max_step, min(max_step, rest))
-            if abs(rest) <= max_step:
-                target = None
-        elif yaw_rate != 0.0:
-            step = -math.degrees(yaw_rate) / rate
-        turn = -math.radians(step) * rate
+        heading, target, step, turn = turn_over_interval(heading, target, yaw_rate, max_step, rate)
         if step:
-            heading = (heading + step) % 360.0
             sim.set_heading(heading)
     return states, zeta, imu
 
