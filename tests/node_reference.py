@@ -1,7 +1,7 @@
-"""The node's documented mean-course rule in the cmd_velocity mode, written out for the tests that rebuild the
-node's runs natively (tests/test_ros2_node.py, tests/test_node_lookahead.py); ros2_node/README.md, "cmd_velocity → drift angle and heading" and the
-parameters max_turn_rate_deg_s and heading_deg: over
-each grid interval the heading turns towards a heading target the shorter way at most max_step degrees, else at the
+"""The node's documented mean-course rule in the cmd_velocity mode, written out once for the tests that rebuild
+the node's runs natively (tests/test_ros2_node.py, tests/test_node_lookahead.py); ros2_node/README.md,
+"cmd_velocity -> drift angle and heading" and the parameters max_turn_rate_deg_s and heading_deg: over each grid
+interval the heading turns towards a heading target the shorter way at most max_step degrees, else at the
 commanded yaw rate (ENU, z up: the compass heading turns the other way)."""
 
 import math
