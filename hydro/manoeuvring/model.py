@@ -28,7 +28,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from hydro.compiled import kernel
+from hydro.compiled import COMPILED, kernel
 
 from .coefficients import ManoeuvringCoefficients, load_coefficients
 
@@ -201,9 +201,11 @@ class ManoeuvringModel:
     def warm_up(self):
         """Call the kernels once (son_nomoto_rk4, son_nomoto_run) so that their compilation, or loading from numba's
         cache, happens now and not in the first steps of a real-time run."""
-        x = tuple(self.straight_run_state(min(80.0, self.actuators.shaft_max_rpm)).tolist())
-        son_nomoto_rk4(x, 0.0, x[9], 0.01, self.kernel_constants)
-        son_nomoto_run(x, 0.0, x[9], 0.01, self.kernel_constants, np.empty((1, 10)))
+        if not COMPILED:
+            return
+        x = (5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 60.0)   # any floats: only the types matter here
+        son_nomoto_rk4(x, 0.0, 60.0, 0.01, self.kernel_constants)
+        son_nomoto_run(x, 0.0, 60.0, 0.01, self.kernel_constants, np.empty((1, 10)))
 
     # ---------------------------------------------------------------- checks
     def check_state(self, state) -> np.ndarray:

@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from hydro.compiled import kernel
+from hydro.compiled import COMPILED, kernel
 from hydro.drift import Drift
 from hydro.timedomain.model import _MIRROR10, ShipMotionModel
 
@@ -119,6 +119,8 @@ class ModelStack:
     def warm_up():
         """Call each kernel once on tiny inputs of the types a step uses, so that their compilation (or loading from
         numba's cache, ~0.1-0.3 s) happens at set-up and not in the first steps of a real-time run."""
+        if not COMPILED:
+            return
         W, X, S = np.zeros((1, 12, 22)), np.zeros((1, 22)), np.empty((1, 17))   # 10 + 2 states
         _linear_step(W, X, S)
         _linear_run(W, X, np.zeros((1, 1, 5)), np.empty((1, 1, 10)))
