@@ -377,8 +377,8 @@ def cmd_tables(args, out=None):
 
 
 def cmd_export(args, out=None):
-    """Write a table file in another tool's format: NetCDF (Capytaine's layout), WEC-Sim BEMIO HDF5 or WAMIT .1/.3
-    (docs/formats.md)."""
+    """Write a table file in another tool's format: NetCDF (Capytaine's layout), WEC-Sim BEMIO HDF5 or WAMIT
+    .1/.3/.3fk/.3sc (docs/formats.md)."""
     from hydro.tables.export import FORMATS, SPLIT_UNAVAILABLE, export_tables, output_paths
     from hydro.tables import load_tables
 
@@ -388,13 +388,14 @@ def cmd_export(args, out=None):
     if args.ulen is not None and args.format != "wamit":
         raise CliError("--ulen applies to --format wamit only")
     paths = output_paths(args.out, args.format)
-    for path in paths:  # the files a format derives from --out (WAMIT: <stem>.1, <stem>.3) against the input
+    for path in paths:  # the files a format derives from --out (WAMIT: <stem>.1, .3, .3fk, .3sc) against the input
         if os.path.realpath(path) == os.path.realpath(args.tables):
             raise CliError(f"--out {args.out!r} writes {path!r}, the input --tables: refusing to overwrite an input")
     t = load_tables(args.tables)
-    if args.format in ("netcdf", "bemio") and not t.has_excitation_parts:
-        print(f"hydro: warning: {args.tables}: Froude-Krylov and diffraction parts {SPLIT_UNAVAILABLE}",
-              file=sys.stderr)
+    if not t.has_excitation_parts:
+        what = ("the Froude-Krylov and scattering files .3fk, .3sc" if args.format == "wamit"
+                else "Froude-Krylov and diffraction parts")
+        print(f"hydro: warning: {args.tables}: {what} {SPLIT_UNAVAILABLE}", file=sys.stderr)
     opts = {"ulen": args.ulen} if args.ulen is not None else {}
     for p in export_tables(t, args.out, args.format, drift_deg=args.drift, fn_index=args.fn_index, **opts):
         out.write(f"wrote {p}\n")
@@ -742,11 +743,11 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, help="output .npz file")
     t.set_defaults(func=cmd_tables)
 
-    ex = sub.add_parser("export", help="write a table file as NetCDF (Capytaine), BEMIO HDF5 or WAMIT .1/.3",
+    ex = sub.add_parser("export", help="write a table file as NetCDF (Capytaine), BEMIO HDF5 or WAMIT .1/.3/.3fk/.3sc",
                         description=cmd_export.__doc__)
     ex.add_argument("--tables", required=True, help="table file from hydro tables")
     ex.add_argument("--format", required=True, help="netcdf | bemio | wamit")
-    ex.add_argument("--out", required=True, help="output file (wamit: the stem of <stem>.1 and <stem>.3)")
+    ex.add_argument("--out", required=True, help="output file (wamit: the stem of <stem>.1, .3, .3fk, .3sc)")
     ex.add_argument("--drift", type=float, default=0.0, help="drift angle beta0 [deg] of the coefficients (default 0)")
     ex.add_argument("--fn-index", type=int, default=0, help="which Froude number of the table (default 0)")
     ex.add_argument("--ulen", type=float, default=None, help="WAMIT's length scale ULEN [m] (default 1)")

@@ -382,7 +382,7 @@ def read_wamit_3(path, rel=1e-6):
 def test_wamit_files_read_back_with_the_manual_normalisation(table, tmp_path):
     L = 7.5  # ULEN: a length other than 1 exercises the k, m exponents
     paths = to_wamit(table, str(tmp_path / "s175"), ulen=L)
-    assert paths == [str(tmp_path / "s175.1"), str(tmp_path / "s175.3")]
+    assert paths == [str(tmp_path / f"s175.{x}") for x in ("1", "3", "3fk", "3sc")]
     a = table.arrays
     rho, g = table.metadata["ship"]["rho"], table.metadata["ship"]["g"]
     cb = list(a["chi_deg"]).index(90.0)
@@ -414,6 +414,32 @@ def test_wamit_files_read_back_with_the_manual_normalisation(table, tmp_path):
             assert abs(Fbar[i] * rho * g * L**m - ref) <= 1e-6 * abs(ref) + 1e-9 * abs(a["F1"][0, c, o]).max()
 
 
+def test_wamit_froude_krylov_and_scattering_files_add_up_to_the_exciting_force(table, tmp_path):
+    """.3fk: the table's Froude-Krylov part F1_fk; .3sc: the scattering part F1 - F1_fk (the WAMIT layout takes no
+    drift at forward speed); both in the .3 format and normalisation (WAMIT manual, "Numeric output files": .3fk
+    and .3sc as .3), and .3fk + .3sc = .3 to the printed precision."""
+    L, drift = 7.5, 0.0
+    p1, p3, pfk, psc = to_wamit(table, str(tmp_path / "s"), ulen=L)
+    a = table.arrays
+    rho, g = table.metadata["ship"]["rho"], table.metadata["ship"]["g"]
+    tot, fk, sc = read_wamit_3(p3), read_wamit_3(pfk), read_wamit_3(psc)
+    assert sorted(tot) == sorted(fk) == sorted(sc)
+    per = 2 * np.pi / a["omega"]
+    tau = table.tau(drift, 0)
+    assert np.all(tau == 0.0)
+    for key, F in tot.items():
+        assert np.all(np.abs(fk[key] + sc[key] - F) <= 2e-6 * np.abs(F) + 1e-9 * max(np.abs(F).max(), 1e-30))
+        p, b = key
+        o = int(np.argmin(np.abs(per - p)))
+        c = chi_index(a["chi_deg"], b)
+        for i, di in enumerate(DOFS):
+            m = 2 + (i >= 3)
+            ref = expected_vector(a["F1_fk"][0, c, o], di)
+            assert abs(fk[key][i] * rho * g * L**m - ref) <= 1e-6 * abs(ref) + 1e-9 * abs(a["F1"][0, c, o]).max()
+            ref = expected_vector(a["F1"][0, c, o] - a["F1_fk"][0, c, o] + tau[c, o] * a["F_tau"][0, c, o], di)
+            assert abs(sc[key][i] * rho * g * L**m - ref) <= 1e-6 * abs(ref) + 1e-9 * abs(a["F1"][0, c, o]).max()
+
+
 # ------------------------------------------------------------------------------------------------------ CLI
 
 
@@ -425,13 +451,13 @@ def run(argv, capsys):
 
 def test_cli_exports_each_format(small_table_path, tmp_path, capsys):
     for fmt, out, files in (("netcdf", "t.nc", ["t.nc"]), ("bemio", "t.h5", ["t.h5"]),
-                            ("wamit", "t", ["t.1", "t.3"])):
+                            ("wamit", "t", ["t.1", "t.3", "t.3fk", "t.3sc"])):
         rc, so, se = run(["export", "--tables", small_table_path, "--format", fmt, "--out", str(tmp_path / out)],
                          capsys)
         assert rc == 0, se
         for f in files:
             assert os.path.getsize(tmp_path / f) > 0 and f"wrote {tmp_path / f}" in so
-    assert sorted(os.listdir(tmp_path)) == ["t.1", "t.3", "t.h5", "t.nc"]  # no temporary files left
+    assert sorted(os.listdir(tmp_path)) == ["t.1", "t.3", "t.3fk", "t.3sc", "t.h5", "t.nc"]  # no temporary files
 
 
 @pytest.mark.parametrize("extra, message", [
@@ -469,7 +495,8 @@ def test_cli_refuses_missing_table_and_overwriting_the_input(small_table_path, t
 
 
 def test_export_tables_dispatch_and_wamit_stem(table, tmp_path):
-    assert export_tables(table, str(tmp_path / "a.3"), "wamit") == [str(tmp_path / "a.1"), str(tmp_path / "a.3")]
+    assert export_tables(table, str(tmp_path / "a.3"), "wamit") == [str(tmp_path / f"a.{x}")
+                                                                    for x in ("1", "3", "3fk", "3sc")]
     with pytest.raises(ExportError, match="format 'csv'"):
         export_tables(table, str(tmp_path / "a.csv"), "csv")
 
@@ -611,3 +638,7 @@ def test_version_1_table_exports_the_total_and_says_the_split_is_unavailable(tab
     rc, so, se = run(["export", "--tables", table.path, "--format", "netcdf", "--out", str(tmp_path / "d.nc")],
                      capsys)
     assert rc == 0 and se == ""
+    # WAMIT: .1 and .3 only, and the warning names the files not written
+    rc, so, se = run(["export", "--tables", old.path, "--format", "wamit", "--out", str(tmp_path / "w")], capsys)
+    assert rc == 0 and ".3fk, .3sc" in se and "format version 1" in se
+    assert sorted(f for f in os.listdir(tmp_path) if f.startswith("w.")) == ["w.1", "w.3"]

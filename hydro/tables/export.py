@@ -444,7 +444,9 @@ def to_bemio_h5(tables: DriftTables, path: str, *, drift_deg: float = 0.0, fn_in
 def to_wamit(tables: DriftTables, stem: str, *, drift_deg: float = 0.0, fn_index: int = 0,
              ulen: float = 1.0) -> list[str]:
     """WAMIT numeric output `<stem>.1` (PER I J Abar Bbar; PER = 0 rows: infinite frequency) and `<stem>.3`
-    (PER BETA I Mod Pha Re Im), normalised with WAMIT's ULEN = ulen [m]. Returns the two paths."""
+    (PER BETA I Mod Pha Re Im), normalised with WAMIT's ULEN = ulen [m]; where the table carries the Froude-Krylov
+    part (format version 2) also `<stem>.3fk` and `<stem>.3sc`, its Froude-Krylov and scattering (diffraction) parts
+    in the `.3` format (the two add up to `.3`). Returns the paths written."""
     try:
         L = float(ulen)
     except (TypeError, ValueError):
@@ -468,15 +470,23 @@ def to_wamit(tables: DriftTables, stem: str, *, drift_deg: float = 0.0, fn_index
                 lines1.append(f"{per[o]:14.6E}{i + 1:6d}{j + 1:6d}{A[o, i, j] / (rho * Lk[i, j]) + 0.0:16.7E}"
                               f"{B[o, i, j] / (rho * d.omega[o] * Lk[i, j]) + 0.0:16.7E}\n")
     beta_deg = np.degrees(d.beta)
-    lines3 = []
-    for o in order:
-        for c in range(d.chi_deg.size):
-            for i in range(6):
-                x = d.F[c, o, i] / (rho * g * Lm[i])  # "+ 0.0" below: no negative zeros in the file
-                lines3.append(f"{per[o]:14.6E}{beta_deg[c]:14.6E}{i + 1:6d}{abs(x):16.7E}"
-                              f"{math.degrees(np.angle(x)) + 0.0:14.6E}{x.real + 0.0:16.7E}{x.imag + 0.0:16.7E}\n")
-    paths = [f"{stem}.1", f"{stem}.3"]
-    for p, lines in zip(paths, (lines1, lines3)):
+
+    def excitation_lines(F):
+        lines = []
+        for o in order:
+            for c in range(d.chi_deg.size):
+                for i in range(6):
+                    x = F[c, o, i] / (rho * g * Lm[i])  # "+ 0.0" below: no negative zeros in the file
+                    lines.append(f"{per[o]:14.6E}{beta_deg[c]:14.6E}{i + 1:6d}{abs(x):16.7E}"
+                                 f"{math.degrees(np.angle(x)) + 0.0:14.6E}{x.real + 0.0:16.7E}{x.imag + 0.0:16.7E}\n")
+        return lines
+
+    files = {f"{stem}.1": lines1, f"{stem}.3": excitation_lines(d.F)}
+    if d.F_fk is not None:
+        files[f"{stem}.3fk"] = excitation_lines(d.F_fk)
+        files[f"{stem}.3sc"] = excitation_lines(d.F_d)
+    paths = list(files)
+    for p, lines in files.items():
         def write(tmp, lines=lines):
             with open(tmp, "w", encoding="ascii") as fh:
                 fh.writelines(lines)
@@ -489,8 +499,9 @@ def to_wamit(tables: DriftTables, stem: str, *, drift_deg: float = 0.0, fn_index
 
 def export_tables(tables: DriftTables, path: str, format: str, *, drift_deg: float = 0.0, fn_index: int = 0,
                   **options) -> list[str]:
-    """Write `tables` as `format` ('netcdf', 'bemio', 'wamit'); for 'wamit' path is the stem of `<stem>.1` and
-    `<stem>.3` (a trailing .1 or .3 is dropped). Returns the files written."""
+    """Write `tables` as `format` ('netcdf', 'bemio', 'wamit'); for 'wamit' path is the stem of `<stem>.1`,
+    `<stem>.3` (and `.3fk`, `.3sc` where the table has the Froude-Krylov part; a trailing .1 or .3 is dropped).
+    Returns the files written."""
     if format not in FORMATS:
         raise ExportError(f"format {format!r} is not one of {', '.join(FORMATS)}")
     if format == "netcdf":
@@ -503,11 +514,11 @@ def export_tables(tables: DriftTables, path: str, format: str, *, drift_deg: flo
     return to_wamit(tables, stem, drift_deg=drift_deg, fn_index=fn_index, **options)
 
 
-def output_paths(path: str, format: str) -> list[str]:
-    """The files an export to `path` writes."""
+def output_paths(path: str, format: str, split: bool = True) -> list[str]:
+    """The files an export to `path` writes (split: the table has the Froude-Krylov part, WAMIT's .3fk and .3sc)."""
     if format == "wamit":
         stem = path[:-2] if path.endswith((".1", ".3")) else path
-        return [f"{stem}.1", f"{stem}.3"]
+        return [f"{stem}.1", f"{stem}.3"] + ([f"{stem}.3fk", f"{stem}.3sc"] if split else [])
     return [path]
 
 
