@@ -63,16 +63,20 @@ class NodeHost:
         else:
             overrides.append(Parameter("drift_deg", value=-3.0))
         self.node = node = ShipMotionNode(context=ctx, parameter_overrides=overrides + list(extra))
+        self._record_events()
+        for _ in range(5):
+            node.step()
+
+    def _record_events(self):
+        """Keep every event the node sends (self.events), as it sends them."""
         self.events = []
-        send = node._event
+        send = self.node._event
 
         def record(d):
             send(d)
             self.events.append(d)
 
-        node._event = record
-        for _ in range(5):
-            node.step()
+        self.node._event = record
 
     def snapshot(self):
         """What a refusal must leave as it was: the pending inputs, the model, the course and the commands."""
@@ -506,14 +510,7 @@ class ClockHost(NodeHost):
             Parameter("tables", value=str(tables)), Parameter("mcap_path", value=str(mcap)),
             Parameter("mcap_overwrite", value=True), Parameter("rate_hz", value=20.0),
             Parameter("use_sim_time", value=True)])
-        self.events = []
-        send = node._event
-
-        def record(d):
-            send(d)
-            self.events.append(d)
-
-        node._event = record
+        self._record_events()
         self.on_timer = node.timer.callback   # the guarded on_timer; the timer itself is never spun: a stand-in
         node.timer.cancel()                   # whose next call is due now (the call's nominal time = now)
         node.timer = _DueTimer(node.timer.timer_period_ns)

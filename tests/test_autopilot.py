@@ -20,6 +20,7 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # before rclpy initia
 
 from hydro.timedomain.frames import ned_to_enu
 from ros2_node.autopilot import HeadingPID, compass_heading_from_quaternion, sign_changes, wrap_angle
+from tests.ros_peer import RosPeer
 
 NODE = os.path.join(os.path.dirname(sys.executable), "ship-motion-node")
 STARTUP_S = 180.0  # table load and memory fit (one table speed): ~15 s, several times that on a loaded machine
@@ -79,48 +80,30 @@ def test_rudder_limit_and_anti_windup():
 
 
 # ------------------------------------------------------------------------------------------------ the node
-class _Peer:
+class _Peer(RosPeer):
     """A test-side node (own context, domain) spun in a thread: odometry, rudder angle and events received,
     rudder and rpm commands sent."""
 
     def __init__(self, domain):
-        import rclpy
         from nav_msgs.msg import Odometry
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from std_msgs.msg import Float64, String
 
         from ros2_node.node import EVENTS_QOS
 
-        self.rclpy, self.Float64 = rclpy, Float64
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=domain)
-        self.node = rclpy.create_node("test_peer", context=self.ctx)
-        self.lock = threading.RLock()
+        super().__init__(domain, "test_peer", lock=threading.RLock())
+        self.Float64 = Float64
         self.odom, self.events = [], []
         self.node.create_subscription(Odometry, "/ship_motion/odom", self._keep(self.odom), 1000)
         self.node.create_subscription(String, "/ship_motion/events", self._keep(self.events), EVENTS_QOS)
         self.rudder = self.node.create_publisher(Float64, "/ship_motion/cmd_rudder", 10)
         self.rpm = self.node.create_publisher(Float64, "/ship_motion/cmd_propeller_rpm", 10)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.spin()
 
     def _keep(self, store):
         def cb(m):
             with self.lock:
                 store.append(m)
         return cb
-
-    def wait_for(self, cond, timeout, what):
-        t_end = time.monotonic() + timeout
-        while time.monotonic() < t_end:
-            with self.lock:
-                if cond():
-                    return
-            time.sleep(0.02)
-        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
     def model_time(self):
         with self.lock:
@@ -129,11 +112,6 @@ class _Peer:
             s0, s = self.odom[0].header.stamp, self.odom[-1].header.stamp
         return (s.sec - s0.sec) + 1e-9 * (s.nanosec - s0.nanosec)
 
-    def close(self):
-        self.executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
-        self.rclpy.shutdown(context=self.ctx)
-        self.thread.join(timeout=2.0)
 
 
 def test_steered_node_turns_to_starboard_rejects_bad_commands_and_logs_them(small_table_path, tmp_path):

@@ -38,6 +38,7 @@ from mcap_ros2.decoder import DecoderFactory
 from ros2_node.mcap_log import read_log
 from ros2_node.node import EVENTS_QOS, run_demo, spec_from_json
 from tests.node_reference import turn_over_interval
+from tests.ros_peer import RosPeer
 
 BIN = os.path.dirname(sys.executable)
 NODE = os.path.join(BIN, "ship-motion-node")
@@ -66,14 +67,11 @@ def _start_node(domain, tables, mcap, *params, tmp_path):
     return proc, err
 
 
-class Listener:
+class Listener(RosPeer):
     """A test-side node in its own context and domain, spun in a background thread; records (receive time, msg)."""
 
     def __init__(self, domain, topics=("odom", "events")):
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=domain)
-        self.node = rclpy.create_node("test_listener", context=self.ctx)
-        self.lock = threading.Lock()
+        super().__init__(domain, "test_listener")
         self.odom, self.events = [], []
         if "odom" in topics:
             self.node.create_subscription(Odometry, "/ship_motion/odom", self._on_odom, 1000)
@@ -82,10 +80,7 @@ class Listener:
         if "events" in topics:
             self.node.create_subscription(String, "/ship_motion/events", self._on_event, EVENTS_QOS)
         self.cmd_pub = self.node.create_publisher(TwistStamped, "/ship_motion/cmd_velocity", 10)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.spin()
 
     def _on_odom(self, m):
         t = time.monotonic()
@@ -95,15 +90,6 @@ class Listener:
     def _on_event(self, m):
         with self.lock:
             self.events.append(json.loads(m.data))
-
-    def wait_for(self, cond, timeout, what):
-        t_end = time.monotonic() + timeout
-        while time.monotonic() < t_end:
-            with self.lock:
-                if cond():
-                    return
-            time.sleep(0.02)
-        raise AssertionError(f"timed out after {timeout} s waiting for {what() if callable(what) else what}")
 
     def call(self, srv_type, name, params, timeout=10.0):
         cli = self.node.create_client(srv_type, name)
@@ -122,11 +108,6 @@ class Listener:
         m.twist.linear.x, m.twist.linear.y, m.twist.angular.z = float(u), float(v), float(r)
         self.cmd_pub.publish(m)
 
-    def close(self):
-        self.executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
-        self.thread.join(timeout=2.0)
 
 
 def _stop(proc, sig=signal.SIGTERM, timeout=10.0):

@@ -13,8 +13,6 @@ import pathlib
 import signal
 import subprocess
 import sys
-import threading
-import time
 
 import pytest
 
@@ -26,14 +24,12 @@ except ImportError as exc:
     pytest.skip(f"tf2_msgs is not importable ({exc}): scripts/setup.sh builds it with scripts/build_tf2_msgs.py; "
                 f"without it the node logs /tf to the MCAP file only", allow_module_level=True)
 
-import rclpy
 from geometry_msgs.msg import PoseStamped, TransformStamped
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import deserialize_message, serialize_message
 
 from ros2_node.mcap_log import read_log
 from ros2_node.msgdefs import schema_text, serializer
+from tests.ros_peer import RosPeer
 
 DOMAIN = 76
 RATE = 50.0
@@ -86,21 +82,15 @@ def _fields(t):
             tuple(math.copysign(1.0, v) for v in values))
 
 
-class TfListener:
+class TfListener(RosPeer):
     """A test-side node in its own context and domain, spun in a background thread: /tf and ~/pose by stamp."""
 
     def __init__(self, domain):
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=domain)
-        self.node = rclpy.create_node("test_tf_listener", context=self.ctx)
-        self.lock = threading.Lock()
+        super().__init__(domain, "test_tf_listener")
         self.tf, self.pose = [], {}
         self.tf_sub = self.node.create_subscription(TFMessage, "/tf", self._on_tf, 1000)
         self.node.create_subscription(PoseStamped, "/ship_motion/pose", self._on_pose, 1000)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.spin()
 
     def _on_tf(self, m):
         with self.lock:
@@ -109,21 +99,6 @@ class TfListener:
     def _on_pose(self, m):
         with self.lock:
             self.pose[(m.header.stamp.sec, m.header.stamp.nanosec)] = m
-
-    def wait_for(self, cond, timeout, what):
-        t_end = time.monotonic() + timeout
-        while time.monotonic() < t_end:
-            with self.lock:
-                if cond():
-                    return
-            time.sleep(0.02)
-        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-
-    def close(self):
-        self.executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
-        self.thread.join(timeout=2.0)
 
 
 def test_node_publishes_tf_on_the_wire_equal_to_its_pose(small_table_path, tmp_path):
