@@ -235,6 +235,18 @@ def _decoded_rules(node, topic, data):
     return ["shaft_rpm_command"] if topic == "cmd_propeller_rpm" and v < 0 else None
 
 
+def _next_ticks(host, seconds, detail):
+    """The three ticks after an input, bounded by `seconds`: (None, whether their outputs are finite), or the verdict
+    (hang, loss) of ticks that ran over the bound or failed, and False."""
+    try:
+        with time_bound(seconds):
+            return None, host.ticks(3)
+    except _Timeout:
+        return ("hang", "the next ticks ran over the time bound"), False
+    except Exception as exc:  # noqa: BLE001
+        return ("loss", f"{detail}; the next ticks failed: {exc!r}"), False
+
+
 def run_message(host, topic, data, expected, seconds=20.0):
     """Deliver one serialised message to the node's subscription callback, then tick. A refusal must be a
     'rejected_input' event from that topic naming the field, with the node's state unchanged; an accepted
@@ -274,13 +286,9 @@ def run_message(host, topic, data, expected, seconds=20.0):
         outcome, detail = "accepted", "queued"
         if not node._pending:
             return "loss", "accepted but not queued"
-    try:
-        with time_bound(seconds):
-            finite = host.ticks(3)
-    except _Timeout:
-        return "hang", "the next ticks ran over the time bound"
-    except Exception as exc:  # noqa: BLE001
-        return "loss", f"{detail}; the next ticks failed: {exc!r}"
+    failed, finite = _next_ticks(host, seconds, detail)
+    if failed:
+        return failed
     if any(e["event"] == "error" for e in host.events[n_ev:]):
         return "traceback", f"{detail}; a tick's guard caught: {[e for e in host.events[n_ev:] if e['event'] == 'error']}"
     if not finite:
@@ -369,13 +377,9 @@ def run_runtime_parameters(host, params, needles, seconds=20.0):
         if not ev or not ev[-1]["accepted"]:
             return "unclear", "accepted without an accepted 'parameters' event"
         outcome, detail = "accepted", "accepted"
-    try:
-        with time_bound(seconds):
-            finite = host.ticks(3)
-    except _Timeout:
-        return "hang", "the next ticks ran over the time bound"
-    except Exception as exc:  # noqa: BLE001
-        return "loss", f"{detail}; the next ticks failed: {exc!r}"
+    failed, finite = _next_ticks(host, seconds, detail)
+    if failed:
+        return failed
     if not finite:
         return ("silent_nan" if outcome == "accepted" else "loss"), f"{detail}; non-finite outputs after it"
     return outcome, detail

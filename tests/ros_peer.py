@@ -7,6 +7,15 @@ import threading
 import time
 
 
+def kill_and_close(proc, peer):
+    """The end of a node test, whatever happened: the node process killed if it still runs (and reaped), the peer
+    closed."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+    peer.close()
+
+
 class RosPeer:
     def __init__(self, domain, name, lock=None):
         import rclpy

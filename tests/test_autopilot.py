@@ -20,7 +20,7 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # before rclpy initia
 
 from hydro.timedomain.frames import ned_to_enu
 from ros2_node.autopilot import HeadingPID, compass_heading_from_quaternion, sign_changes, wrap_angle
-from tests.ros_peer import RosPeer
+from tests.ros_peer import RosPeer, kill_and_close
 
 NODE = os.path.join(os.path.dirname(sys.executable), "ship-motion-node")
 STARTUP_S = 180.0  # table load and memory fit (one table speed): ~15 s, several times that on a loaded machine
@@ -153,10 +153,7 @@ def test_steered_node_turns_to_starboard_rejects_bad_commands_and_logs_them(smal
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=20.0) == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        peer.close()
+        kill_and_close(proc, peer)
     err.seek(0)
     stderr = err.read()
     assert "cmd_rudder ignored (last good input kept)" in stderr   # (the warnings are throttled to one a second)

@@ -38,7 +38,7 @@ from mcap_ros2.decoder import DecoderFactory
 from ros2_node.mcap_log import read_log
 from ros2_node.node import EVENTS_QOS, run_demo, spec_from_json
 from tests.node_reference import turn_over_interval
-from tests.ros_peer import RosPeer
+from tests.ros_peer import RosPeer, kill_and_close
 
 BIN = os.path.dirname(sys.executable)
 NODE = os.path.join(BIN, "ship-motion-node")
@@ -221,10 +221,7 @@ def scenario(tables_path, tmp_path_factory):
         out["rc"] = _stop(proc)
         lis.wait_for(lambda: any(e["event"] == "stop" for e in lis.events), 5.0, "the stop event")
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        lis.close()
+        kill_and_close(proc, lis)
     err.seek(0)
     out["stderr"] = err.read()
     out["odom"], out["events"] = list(lis.odom), list(lis.events)

@@ -29,7 +29,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from ros2_node.mcap_log import read_log
 from ros2_node.msgdefs import schema_text, serializer
-from tests.ros_peer import RosPeer
+from tests.ros_peer import RosPeer, kill_and_close
 
 DOMAIN = 76
 RATE = 50.0
@@ -124,10 +124,7 @@ def test_node_publishes_tf_on_the_wire_equal_to_its_pose(small_table_path, tmp_p
         proc.send_signal(signal.SIGTERM)
         rc = proc.wait(timeout=20.0)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        lis.close()
+        kill_and_close(proc, lis)
     err.seek(0)
     stderr = err.read()
     assert rc == 0, stderr
