@@ -17,15 +17,14 @@ models is the step of each model (ShipMotionModel._advance, first-order hold), c
       F(model) = Re[ b @ LO1 + (b w) @ D1 + (b tau) @ LOt + (b tau w) @ Dt ],
 
   with LO, D (n_components, 5 K) gathered once per set of cells (again only when a component changes cell);
-  on a constant course the force matrix a_k (F1 + tau F_tau) is kept and the force is Re(b @ F);
 - the linear step of every model from one batched product with [Phi | G0 | G1] (K, n, n + 10), the models' state
   vectors padded to the largest memory order n with zeros (padded states stay zero).
 
 The result equals each model's own step to rounding (tests/test_coupled.py). Each step writes back every model's
 state, previous force, phases, time and position, so the models can go on by themselves at any time (ramps and
 cross-fades of the sea state, block runs): `step` (of dt, or of any length h: the models' step_matrices(h)) returns
-False, doing nothing, when the
-models are not in step (different times, or a sea state on some only). A ramp of the sea state is stepped together
+False, doing nothing, when the models are not in step (different times, or a sea state on some only); `run(m)`
+takes m steps of dt with the course held, the forces of the block from one matrix product. A ramp of the sea state is stepped together
 (the gains of model 0 at the new time); the caller keeps cross-fades, whose end replaces the components, to the
 models themselves (hydro.coupled).
 """
@@ -222,28 +221,38 @@ class ModelStack:
             phase, F = self._forces(h, vn, ve, m0._amplitudes(t_new), m0)
             self._elevation = (t_new, F[-1])
             F = F[:-1].reshape(K, 5)
-        n = self._n
-        X = self._X
-        S = self._S
+        X = self._load_states()
+        X[:, self._n + 5:] = F
+        S = np.empty((K, self._n + 5))
+        _linear_step(W, X, S)
+        self._store(S, t_new, vn * h, ve * h, phase)
+        return True
+
+    def _load_states(self) -> np.ndarray:
+        """The kernels' input X (K, n + 10) with every model's state and previous force in [:, :n + 5]."""
+        ms, n, X, S = self.models, self._n, self._X, self._S
         if S is None or not all(m.state.base is S and m._F_prev.base is S for m in ms) or S.shape[1] != n + 5:
             for k, m in enumerate(ms):       # a model stepped by itself (or the first step): its own state
                 X[k, :m.state.size] = m.state
                 X[k, n:n + 5] = m._F_prev
         else:                                # the states and forces of the last step together, still in S
             X[:, :n + 5] = S
-        X[:, n + 5:] = F
-        S = self._S = np.empty((K, n + 5))
-        _linear_step(W, X, S)
-        for k, m in enumerate(ms):
+        return X
+
+    def _store(self, S: np.ndarray, t_end: float, d_north: float, d_east: float, phase):
+        """Every model after the step(s): its state and previous force as views of S (K, n + 5), the time, the
+        position moved by (d_north, d_east), the phases (None in calm water)."""
+        self._S = S
+        n = self._n
+        for k, m in enumerate(self.models):
             m.state = S[k, :m.state.size]
             m._F_prev = S[k, n:]
-            m.t = t_new
-            m.north += vn * h
-            m.east += ve * h
+            m.t = t_end
+            m.north += d_north
+            m.east += d_east
             if phase is not None:
                 m._phase = phase
         self._phase = phase
-        return True
 
     def run(self, m: int):
         """m steps of dt of every model together with the mean course held (the models' heading, drift and speed
@@ -283,26 +292,9 @@ class ModelStack:
             F = (coef @ R).reshape(m, K, 5)
             eta = br.sum(axis=1)
             phase = phases[-1].copy()
-        n = self._n
-        X = self._X
-        S = self._S
-        if S is None or not all(m_.state.base is S and m_._F_prev.base is S for m_ in ms) or S.shape[1] != n + 5:
-            for k, m_ in enumerate(ms):
-                X[k, :m_.state.size] = m_.state
-                X[k, n:n + 5] = m_._F_prev
-        else:
-            X[:, :n + 5] = S
+        X = self._load_states()
         qs = np.empty((m, K, 10))
-        S = self._S = _linear_run(W, X, F, qs)
-        for k, m_ in enumerate(ms):
-            m_.state = S[k, :m_.state.size]
-            m_._F_prev = S[k, n:]
-            m_.t = float(t[-1])
-            m_.north += vn * h * m
-            m_.east += ve * h * m
-            if phase is not None:
-                m_._phase = phase
-        self._phase = phase
+        self._store(_linear_run(W, X, F, qs), float(t[-1]), vn * h * m, ve * h * m, phase)
         if phase is not None:
             self._elevation = (float(t[-1]), float(eta[-1]))
         return t, qs, eta
