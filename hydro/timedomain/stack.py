@@ -24,9 +24,9 @@ The result equals each model's own step to rounding (tests/test_coupled.py). Eac
 state, previous force, phases, time and position, so the models can go on by themselves at any time (ramps and
 cross-fades of the sea state, block runs): `step` (of dt, or of any length h: the models' step_matrices(h)) returns
 False, doing nothing, when the models are not in step (different times, or a sea state on some only); `run(m)`
-takes m steps of dt with the course held, the forces of the block from one matrix product. A ramp of the sea state is stepped together
-(the gains of model 0 at the new time); the caller keeps cross-fades, whose end replaces the components, to the
-models themselves (hydro.coupled).
+takes m steps of dt with the course held, the forces of the block from one matrix product. A ramp of the sea state
+is stepped together (the gains of model 0 at the new time); the caller keeps cross-fades, whose end replaces the
+components, to the models themselves (hydro.coupled).
 """
 
 from __future__ import annotations
