@@ -32,9 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hydro.limits import check_advance_steps
-from hydro.manoeuvring import (ManoeuvringModel, SeakeepingInputs, load_coefficients, loading_from_ship,
-                               seakeeping_inputs)
-from hydro.manoeuvring.model import son_nomoto_rk4, son_nomoto_run
+from hydro.manoeuvring import ManoeuvringModel, load_coefficients, loading_from_ship, seakeeping_inputs
 from hydro.drift import Drift
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
@@ -258,25 +256,13 @@ class SteeredShipSimulation:
         """seakeeping_inputs of the present manoeuvring state (kept for the state object it was computed for: the
         outputs after a step and the course of the next step read the same)."""
         cache = self._course_cache
-        x = self.state
-        if cache is None or cache[0] is not x:
-            u, v, psi = x[0].item(), x[1].item(), x[5].item()
-            if u > 0.0 and math.isfinite(v) and math.isfinite(psi) and u < math.inf and math.isfinite(x[2].item()):
-                sk = SeakeepingInputs(U=u, beta0=-(v + 0.0 * x[2].item()) / u, psi=psi)  # = seakeeping_inputs(x)
-            else:
-                sk = seakeeping_inputs(x)      # its error names what is wrong
-            cache = self._course_cache = (x, sk)
+        if cache is None or cache[0] is not self.state:
+            cache = self._course_cache = (self.state, seakeeping_inputs(self.state))
         return cache[1]
 
     def _step_manoeuvring(self, h: float):
         if self._held is None:
-            xs = tuple(self.state.tolist())
-            c0, c1 = self.command.tolist()      # checked by set_rudder / set_rpm
-            m = self.manoeuvring
-            if xs[0] > 0.0 and xs[9] > 0.0 and math.isfinite(sum(xs)) and h <= self.dt:   # dt: checked by m
-                self.state = np.array(son_nomoto_rk4(xs, c0, c1, h, m.kernel_constants))   # = m.step
-            else:
-                self.state = m.step(self.state, self.command, h)    # its error names what is wrong
+            self.state = self.manoeuvring.step(self.state, self.command, h)
             return
         x = self._held
         u, v, r = x[0], x[1], x[2]
@@ -289,14 +275,10 @@ class SteeredShipSimulation:
 
     def _run_manoeuvring(self, states: np.ndarray):
         """len(states) steps of dt of the manoeuvring model (commands held), each step's state into `states`."""
-        xs = tuple(self.state.tolist())
-        c0, c1 = self.command.tolist()
-        if self._held is None and xs[0] > 0.0 and xs[9] > 0.0 and math.isfinite(sum(xs)):
-            son_nomoto_run(xs, c0, c1, self.dt, self.manoeuvring.kernel_constants, states)
-            if np.all(np.isfinite(states)) and np.all(states[:, 0] > 0.0):
-                self.state = states[-1].copy()
-                return
-        for k in range(len(states)):   # held course, or a state the checked step must name
+        if self._held is None:
+            self.state = self.manoeuvring.steps(self.state, self.command, self.dt, states)
+            return
+        for k in range(len(states)):   # the held course
             self._step_manoeuvring(self.dt)
             states[k] = self.state
 
@@ -334,7 +316,7 @@ class SteeredShipSimulation:
         """Advance `duration` s in whole steps of dt, recording every step: the mean course is handed to the
         seakeeping models once per block of block_s seconds (held over the block) while the manoeuvring model and
         the seakeeping models step every dt with the commands held: the manoeuvring model's steps of a block in one
-        kernel call (son_nomoto_run), all table speeds' steps of a block together (ModelStack.run: the exciting
+        kernel call (ManoeuvringModel.steps), all table speeds' steps of a block together (ModelStack.run: the exciting
         forces of the block from one product). The same as advance_to step by step when block_s = dt; with longer
         blocks the course the waves see lags by up to a block (a heading change of r block_s: 0.5 deg in a 10-deg
         turn of the S-175 at 1 s).

@@ -294,9 +294,30 @@ class ManoeuvringModel:
 
         The rudder angle is kept within +-rudder_max and the shaft speed below shaft_max_rpm."""
         self.check_dt(dt)
+        xs, cs = self._step_inputs(state, command)
+        return np.array(son_nomoto_rk4(xs, cs[0], cs[1], float(dt), self.kernel_constants))
+
+    def steps(self, state, command, dt: float, out: np.ndarray) -> np.ndarray:
+        """len(out) RK4 steps of dt from state with the command held (one kernel call, son_nomoto_run), the state
+        after each step into out (n, 10); returns the last state. A step from a state that is not finite or not
+        ahead is refused as by step() (the steps are then redone one by one, so the error names that state)."""
+        self.check_dt(dt)
+        xs, cs = self._step_inputs(state, command)
+        if len(out) == 0:
+            return np.array(xs)
+        son_nomoto_run(xs, cs[0], cs[1], float(dt), self.kernel_constants, out)
+        if not (np.all(np.isfinite(out)) and np.all(out[:, U_] > 0.0) and np.all(out[:, N_] > 0.0)):
+            x = state
+            for j in range(len(out)):
+                x = out[j] = self.step(x, command, dt)
+        return out[-1].copy()
+
+    def _step_inputs(self, state, command) -> tuple[tuple, tuple]:
+        """The state and command of a step as tuples of floats, checked (finite, u > 0, n > 0, n_c >= 0): on Python
+        floats for one state and command, else through check_state / check_command (their errors name the input)."""
         try:                                   # fast path: one state, one command, all finite and in the domain
-            xs = tuple(float(q) for q in state)
-            cs = tuple(float(q) for q in command)
+            xs = tuple(map(float, state.tolist() if isinstance(state, np.ndarray) else state))
+            cs = tuple(map(float, command.tolist() if isinstance(command, np.ndarray) else command))
             ok = (len(xs) == 10 and len(cs) == 2 and all(map(math.isfinite, xs)) and all(map(math.isfinite, cs))
                   and xs[U_] > 0.0 and xs[N_] > 0.0 and cs[1] >= 0.0)
         except TypeError:
@@ -307,7 +328,7 @@ class ManoeuvringModel:
             if x.ndim != 1 or c.ndim != 1:
                 raise ValueError("step takes one state (10,) and one command (2,)")
             xs, cs = tuple(float(q) for q in x), (float(c[0]), float(c[1]))
-        return np.array(self._step_scalar(xs, cs, float(dt)))
+        return xs, cs
 
     def simulate(self, state0, command, dt: float, duration: float) -> tuple[np.ndarray, np.ndarray]:
         """Fixed-step RK4 run from state0 for `duration` s (rounded to whole steps of dt). command: a (2,) command
@@ -392,14 +413,20 @@ def drift_angle_beta0(state, x_from_origin: float = 0.0):
     if x.shape[-1:] != (10,):
         raise ValueError(f"state must have 10 components {STATE_NAMES}, got shape {x.shape}")
     if x.ndim == 1:                                   # one state: the checks on Python floats (no array calls)
-        values = x.tolist()
-        if not all(map(math.isfinite, values)):
-            _check_finite("state", x)
-        u, v, r = values[U_], values[V_], values[R_]
-    else:
-        _check_finite("state", x)
-        u, v, r = x[..., U_], x[..., V_], x[..., R_]
+        return _drift_angle_of_values(x.tolist(), x_from_origin)
+    _check_finite("state", x)
+    u, v, r = x[..., U_], x[..., V_], x[..., R_]
     if np.any(u <= 0.0):
+        raise ValueError("state surge velocity u must be > 0 m/s for a drift angle")
+    return -(v + x_from_origin * r) / u
+
+
+def _drift_angle_of_values(values: list, x_from_origin: float) -> float:
+    """drift_angle_beta0 of one state given as 10 Python floats."""
+    if not all(map(math.isfinite, values)):
+        _check_finite("state", np.array(values))
+    u, v, r = values[U_], values[V_], values[R_]
+    if not u > 0.0:
         raise ValueError("state surge velocity u must be > 0 m/s for a drift angle")
     return -(v + x_from_origin * r) / u
 
@@ -407,4 +434,7 @@ def drift_angle_beta0(state, x_from_origin: float = 0.0):
 def seakeeping_inputs(state, x_from_origin: float = 0.0) -> SeakeepingInputs:
     """U, beta0 and heading for the seakeeping model from one manoeuvring state (see drift_angle_beta0)."""
     x = np.asarray(state, dtype=float)
+    if x.shape == (10,):                              # one state: on Python floats (a steered ship's every step)
+        values = x.tolist()
+        return SeakeepingInputs(U=values[U_], beta0=_drift_angle_of_values(values, x_from_origin), psi=values[PSI])
     return SeakeepingInputs(U=float(x[U_]), beta0=drift_angle_beta0(x, x_from_origin), psi=float(x[PSI]))
