@@ -233,16 +233,14 @@ class SteeredShipSimulation:
         """The mean course of the manoeuvring state to every seakeeping model (clamped for the coefficients)."""
         sk = self._course_inputs()
         w, clamped = speed_weights(self._speed_list, sk.U)
-        if clamped or self._excursion["speed"]:
-            self._warn("speed", clamped, lambda: f"t = {self.t:.2f} s: speed {sk.U:.3f} m/s outside the table's "
-                                                 f"speeds {self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the "
-                                                 "wave-frequency coefficients are those of the nearest table speed")
+        self._warn("speed", clamped, lambda: f"t = {self.t:.2f} s: speed {sk.U:.3f} m/s outside the table's speeds "
+                                             f"{self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the wave-frequency "
+                                             "coefficients are those of the nearest table speed")
         lim = self._max_drift_deg
         b = sk.beta0_deg
-        if abs(b) > lim or self._excursion["drift"]:
-            self._warn("drift", abs(b) > lim, lambda: f"t = {self.t:.2f} s: drift angle {b:.2f} deg beyond the "
-                                                      f"table's +-{lim:g} deg: the wave-frequency model uses "
-                                                      f"{math.copysign(lim, b):g} deg")
+        self._warn("drift", abs(b) > lim, lambda: f"t = {self.t:.2f} s: drift angle {b:.2f} deg beyond the table's "
+                                                  f"+-{lim:g} deg: the wave-frequency model uses "
+                                                  f"{math.copysign(lim, b):g} deg")
         b = max(-lim, min(lim, b))
         if not sk.U > 0:
             raise InputError(f"t = {self.t:.2f} s: speed {sk.U!r} m/s: the seakeeping model needs a forward speed > 0")

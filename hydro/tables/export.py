@@ -514,11 +514,12 @@ def export_tables(tables: DriftTables, path: str, format: str, *, drift_deg: flo
     return to_wamit(tables, stem, drift_deg=drift_deg, fn_index=fn_index, **options)
 
 
-def output_paths(path: str, format: str, split: bool = True) -> list[str]:
-    """The files an export to `path` writes (split: the table has the Froude-Krylov part, WAMIT's .3fk and .3sc)."""
+def output_paths(path: str, format: str) -> list[str]:
+    """The files an export to `path` may write (WAMIT: .3fk and .3sc only where the table has the Froude-Krylov
+    part)."""
     if format == "wamit":
         stem = path[:-2] if path.endswith((".1", ".3")) else path
-        return [f"{stem}.1", f"{stem}.3"] + ([f"{stem}.3fk", f"{stem}.3sc"] if split else [])
+        return [f"{stem}.{ext}" for ext in ("1", "3", "3fk", "3sc")]
     return [path]
 
 
