@@ -79,14 +79,31 @@ def main():
 
 
 def parts(sim, args):
-    """The parts of SteeredShipSimulation.advance_to, called one by one as advance_to calls them (best of
-    --repeat), in the steady 10-deg turn (after 400 s, no re-discretisation), calm and irregular sea; and the count
-    and time of the matrix exponentials (ShipMotionModel._discretise) over the benchmark's turning circle."""
+    """Where a single step's time goes (best of --repeat), in the steady 10-deg turn (after 400 s: no
+    re-discretisation), calm and irregular sea: the whole advance_to, of it the stack's kernel inputs
+    (ModelStack.kernel_inputs) and the steered-step kernel (hydro.coupled._steered_step), the rest being the Python
+    around them (advance_to's checks, the stack's bookkeeping, the outputs object); and the count and time of the
+    matrix exponentials (ShipMotionModel._discretise) and of the chi-cell gathers over the benchmark's turning
+    circle from the straight run."""
+    import hydro.coupled as coupled
     import hydro.timedomain.model as model_module
     from hydro.timedomain.simulation import IrregularSeaSpec
+    from hydro.timedomain.stack import ModelStack
 
     pc = time.perf_counter
     n = 2000
+    acc = {}
+
+    def timed(name, fn):
+        def wrapper(*a, **kw):
+            t0 = pc()
+            r = fn(*a, **kw)
+            acc[name] = acc.get(name, 0.0) + pc() - t0
+            acc[name + " calls"] = acc.get(name + " calls", 0) + 1
+            return r
+        return wrapper
+
+    kernel, inputs = coupled._steered_step, ModelStack.kernel_inputs
     for waves in (False, True):
         best = None
         for _ in range(args.repeat):
@@ -94,45 +111,41 @@ def parts(sim, args):
             sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=270.0) if waves else None, ramp_s=30.0)
             sim.set_rudder(math.radians(10.0))
             sim.advance_to(400.0)
-            acc = [0.0] * 4
-            for k in range(1, n + 1):
+            acc.clear()
+            coupled._steered_step, ModelStack.kernel_inputs = timed("kernel", kernel), timed("inputs", inputs)
+            try:
                 t0 = pc()
-                sim._apply_course()
-                t1 = pc()
-                sim._step_manoeuvring(args.dt)
-                t2 = pc()
-                sim._step_seakeeping(400.0 + k * args.dt, args.dt)
-                t3 = pc()
-                sim.outputs()
-                t4 = pc()
-                for i, d in enumerate((t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
-                    acc[i] += d
-            best = acc if best is None or sum(acc) < sum(best) else best
-        us = [1e6 * a / n for a in best]
-        print(f"  parts of a step in the steady turn ({'irregular sea' if waves else 'calm water'}): course hand-over "
-              f"{us[0]:.1f}, manoeuvring step {us[1]:.1f}, seakeeping step of the {sim.speeds.size} speeds "
-              f"{us[2]:.1f}, outputs {us[3]:.1f}; sum {sum(us):.1f} us")
-    calls = {"n": 0, "t": 0.0}
-    original = model_module.ShipMotionModel._discretise
-
-    def counted(self):
-        t0 = pc()
-        original(self)
-        calls["n"] += 1
-        calls["t"] += pc() - t0
-
-    model_module.ShipMotionModel._discretise = counted
-    try:
-        sim.reset()
-        sim.set_rudder(math.radians(10.0))
-        calls.update(n=0, t=0.0)
-        steps = int(round(args.duration / args.dt))
-        for k in range(1, steps + 1):
-            sim.advance_to(k * args.dt)
-    finally:
-        model_module.ShipMotionModel._discretise = original
-    print(f"  re-discretisations over the {args.duration:g}-s turning circle (calm): {calls['n']}, "
-          f"{1e3 * calls['t'] / max(calls['n'], 1):.2f} ms each, {1e6 * calls['t'] / steps:.1f} us per step on average")
+                for k in range(1, n + 1):
+                    sim.advance_to(400.0 + k * args.dt)
+                total = pc() - t0
+            finally:
+                coupled._steered_step, ModelStack.kernel_inputs = kernel, inputs
+            res = (total, acc.get("kernel", 0.0), acc.get("inputs", 0.0))
+            best = res if best is None or res[0] < best[0] else best
+        total, k_, i_ = (1e6 * x / n for x in best)
+        print(f"  a step in the steady turn ({'irregular sea' if waves else 'calm water'}): {total:.1f} us = the "
+              f"steered-step kernel {k_:.1f} + the kernel inputs {i_:.1f} + the Python around them "
+              f"{total - k_ - i_:.1f} us")
+    original, gather = model_module.ShipMotionModel._discretise, ModelStack._gather_cells
+    for waves in (False, True):
+        acc.clear()
+        model_module.ShipMotionModel._discretise = timed("discretise", original)
+        ModelStack._gather_cells = timed("gather", gather)
+        try:
+            sim.reset()
+            sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=270.0) if waves else None, ramp_s=30.0)
+            sim.set_rudder(math.radians(10.0))
+            acc.clear()
+            steps = int(round(args.duration / args.dt))
+            for k in range(1, steps + 1):
+                sim.advance_to(k * args.dt)
+        finally:
+            model_module.ShipMotionModel._discretise, ModelStack._gather_cells = original, gather
+        nd, td = acc.get("discretise calls", 0), acc.get("discretise", 0.0)
+        ng, tg = acc.get("gather calls", 0), acc.get("gather", 0.0)
+        print(f"  over the {args.duration:g}-s turning circle ({'irregular sea' if waves else 'calm water'}): {nd} "
+              f"re-discretisations, {1e3 * td / max(nd, 1):.2f} ms each, {1e6 * td / steps:.1f} us per step on "
+              f"average; {ng} chi-cell gathers, {1e6 * tg / steps:.1f} us per step")
 
 
 if __name__ == "__main__":

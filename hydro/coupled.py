@@ -25,20 +25,21 @@ of the encounter frequencies.
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from hydro.compiled import COMPILED, kernel
 from hydro.limits import check_advance_steps
 from hydro.manoeuvring import ManoeuvringModel, load_coefficients, loading_from_ship, seakeeping_inputs
+from hydro.manoeuvring.model import drift_angle_of, son_nomoto_rk4
 from hydro.drift import Drift
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
 from hydro.timedomain.model import InputError, ShipMotionModel, check_angle, check_finite
 from hydro.timedomain.simulation import ShipSimulation, load_model_data_all
-from hydro.timedomain.stack import ModelStack
+from hydro.timedomain.stack import _CALM, ModelStack, _linear_step, _wave_forces
 
 __all__ = ["SteeredShipSimulation", "SteeredOutputs", "speed_weights", "V0_TOLERANCE"]
 
@@ -47,20 +48,128 @@ __all__ = ["SteeredShipSimulation", "SteeredOutputs", "speed_weights", "V0_TOLER
 V0_TOLERANCE = 0.05
 
 
+@kernel
+def _speed_interval(speeds, U):
+    """The table-speed interval of U: (k, f, clamped) with U clamped to [speeds[0], speeds[-1]] (speeds increasing)
+    lying at the fraction f of speeds[k] .. speeds[k + 1], and whether it had to be clamped (1e-12 relative slack);
+    one table speed: (0, 0.0, U not within 1e-9 of it)."""
+    K = len(speeds)
+    if K == 1:
+        return 0, 0.0, not abs(U - speeds[0]) <= 1e-9 * max(abs(U), abs(speeds[0]))
+    clamped = U < speeds[0] * (1 - 1e-12) or U > speeds[K - 1] * (1 + 1e-12)
+    u = min(max(U, speeds[0]), speeds[K - 1])
+    i = 0
+    while i < K and speeds[i] < u:      # i = bisect_left(speeds, u)
+        i += 1
+    k = min(max(i - 1, 0), K - 2)
+    return k, (u - speeds[k]) / (speeds[k + 1] - speeds[k]), clamped
+
+
+def _weights(K: int, k: int, f: float) -> np.ndarray:
+    w = np.zeros(K)
+    if K == 1:
+        w[0] = 1.0
+    else:
+        w[k], w[k + 1] = 1.0 - f, f
+    return w
+
+
 def speed_weights(speeds, U: float) -> tuple[np.ndarray, bool]:
     """Linear-interpolation weights of the table speeds (increasing) at U, and whether U had to be clamped to
     [speeds[0], speeds[-1]]. One table speed: weight 1 (clamped unless U equals it)."""
-    s = speeds.tolist() if isinstance(speeds, np.ndarray) else [float(x) for x in speeds]
-    w = np.zeros(len(s))
-    if len(s) == 1:
-        w[0] = 1.0
-        return w, not math.isclose(U, s[0], rel_tol=1e-9)
-    clamped = U < s[0] * (1 - 1e-12) or U > s[-1] * (1 + 1e-12)
-    u = min(max(U, s[0]), s[-1])
-    k = min(max(bisect.bisect_left(s, u) - 1, 0), len(s) - 2)   # numpy's searchsorted (side "left")
-    f = (u - s[k]) / (s[k + 1] - s[k])
-    w[k], w[k + 1] = 1.0 - f, f
-    return w, clamped
+    s = np.asarray(speeds, dtype=float).ravel()
+    k, f, clamped = _speed_interval(_values(s), float(U))
+    return _weights(s.size, k, f), bool(clamped)
+
+
+@kernel
+def _course(x, speeds, lim_deg):
+    """The mean course the seakeeping models get from the manoeuvring state x (10 floats, finite, u > 0): the speed
+    U = u, the paper's drift angle beta0 = -v/u [deg] (hydro.manoeuvring.drift_angle_beta0 at the origin), the
+    drift b [deg] the coefficients use (beta0 clamped to +-lim_deg), the heading psi = x[5], the speed interval
+    (k, f) of _speed_interval and the two clamp flags. Returns (U, beta0_deg, b, psi, k, f, speed_clamped,
+    drift_clamped)."""
+    U = x[0]
+    beta0_deg = drift_angle_of(U, x[1], x[2], 0.0) * (180.0 / math.pi)      # math.degrees
+    k, f, speed_clamped = _speed_interval(speeds, U)
+    b = max(-lim_deg, min(lim_deg, beta0_deg))
+    return U, beta0_deg, b, x[5], k, f, speed_clamped, abs(beta0_deg) > lim_deg
+
+
+@kernel
+def _pose(x, s):
+    """The published pose and body velocities (north, east, down, roll, pitch, yaw, u, v, w, p, q, r) of the
+    manoeuvring state x (STATE_NAMES) plus the wave-frequency motion s = (q, qd) (sway, heave, roll, pitch, yaw and
+    their rates): the wave-frequency sway moves the origin along the body y axis of the heading psi."""
+    psi = x[5]
+    return (x[3] - s[0] * math.sin(psi), x[4] + s[0] * math.cos(psi), s[1], x[7] + s[2], s[3], psi + s[4],
+            x[0], x[1] + s[5], s[6], x[6] + s[7], s[8], x[2] + s[9])
+
+
+#: what the kernels called from Python get for an array of floats: the array (compiled), its Python floats
+#: (interpreted: quicker than numpy scalars)
+_values = (lambda a: a) if COMPILED else (lambda a: a.tolist())
+
+_POSE_NAMES = ("north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
+#: the layout of _steered_step's output vector
+_X, _S, _POSE, _ETA, _CRS, _BETA = slice(0, 10), slice(10, 20), slice(20, 32), 32, slice(33, 43), 43
+
+
+@kernel
+def _steered_step(x, c0, c1, kman, h, speeds, lim_deg, v0_discretised, v0_tolerance, g, W, X,
+                  phase0, omega, k_cos, k_sin, amp, slope, offset, R, coef, out):
+    """One step of h of the steered ship (SteeredShipSimulation._apply_course, _step_manoeuvring and
+    ModelStack.step in one call): the course of the state x (_course), the manoeuvring model's RK4 step
+    (son_nomoto_rk4, command (c0, c1) held), the exciting forces of every table speed (_wave_forces; calm water when
+    phase0 is empty) and their linear steps (_linear_step on W and X, ModelStack._system and _load_states), the
+    speed-weighted wave-frequency motion and the pose (_pose) of the new state.
+
+    Returns (code, j, phases, Xn): code 0 done, Xn (K, n + 10) the next step's X (the new states and forces in
+    [:, :n + 5]), out holding the new state [_X], the blended (q, qd) [_S], the pose
+    [_POSE], the wave elevation [_ETA], the step's course [_CRS] (U, beta0_deg, b, psi, k, f, the clamp flags,
+    vn, ve) and the new state's drift angle beta0 [rad] [_BETA]; nothing else is changed (X's force columns are scratch) when code is 1: the first model j whose V0 has
+    moved by more than v0_tolerance from v0_discretised[j] (to re-discretise first; out[_CRS] holds the course), 2: a
+    wave component has left its chi cell (to gather again), 3: x is not finite or not ahead (u > 0, n > 0)."""
+    empty = np.empty((0, 0))       # (a typed placeholder for Xn)
+    for i in range(10):
+        if not math.isfinite(x[i]):
+            return 3, -1, phase0, empty
+    if not (x[0] > 0.0 and x[9] > 0.0):
+        return 3, -1, phase0, empty
+    U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped = _course(x, speeds, lim_deg)
+    V0 = -U * (b * (math.pi / 180.0))                          # Drift(b).lateral_velocity(U)
+    vn = U * math.cos(psi) - V0 * math.sin(psi)                # ShipMotionModel._course_velocity
+    ve = U * math.sin(psi) + V0 * math.cos(psi)
+    out[33], out[34], out[35], out[36], out[37], out[38] = U, beta0_deg, b, psi, k, f
+    out[39], out[40], out[41], out[42] = 1.0 if speed_clamped else 0.0, 1.0 if drift_clamped else 0.0, vn, ve
+    for j in range(v0_discretised.shape[0]):
+        if abs(V0 - v0_discretised[j]) > v0_tolerance:
+            return 1, j, phase0, empty
+    K, n = W.shape[0], W.shape[1]
+    phase = phase0
+    eta = 0.0
+    if phase0.shape[0] > 0:
+        phase, F = _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0 / g, R, coef)
+        if F.shape[0] == 0:
+            return 2, -1, phase0, empty
+        eta = F[F.shape[0] - 1]
+        for m in range(K):
+            X[m, n + 5:] = F[5 * m:5 * m + 5]
+    else:
+        X[:, n + 5:] = 0.0
+    y = son_nomoto_rk4((x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9]), c0, c1, h, kman)
+    Xn = np.empty((K, n + 10))           # the next step's X: the new states and forces in [:, :n + 5]
+    S = Xn[:, :n + 5]
+    _linear_step(W, X, S)
+    for i in range(10):
+        out[i] = y[i]
+        out[10 + i] = S[0, i] if K == 1 else (1.0 - f) * S[k, i] + f * S[k + 1, i]
+    p = _pose(out[0:10], out[10:20])
+    for i in range(12):
+        out[20 + i] = p[i]
+    out[32] = eta
+    out[43] = drift_angle_of(y[0], y[1], y[2], 0.0)
+    return 0, -1, phase, Xn
 
 
 @dataclass(frozen=True)
@@ -90,6 +199,26 @@ class SteeredOutputs:
     manoeuvring_state: np.ndarray  # (u, v, r, x_north, y_east, psi, p, phi, delta, n)
 
 
+def _warm_up(kernel_constants):
+    """Call the steered step's kernels once on tiny inputs of the types a run uses (calm water; waves with
+    writable and read-only amplitudes), so that their compilation (or loading from numba's cache) happens at
+    set-up and not in the first steps of a real-time run."""
+    if not COMPILED:
+        return
+    x = np.array([7.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 60.0])
+    speeds, v0, out = np.array([6.0, 8.0]), np.zeros(2), np.empty(44)
+    W, X = np.zeros((2, 12, 22)), np.zeros((2, 22))
+    _steered_step(x, 0.0, 60.0, kernel_constants, 0.05, speeds, 10.0, v0, 0.05, 9.81, W, X, *_CALM, out)
+    one, fixed = np.zeros(1), np.zeros(1)
+    fixed.flags.writeable = False     # a sea state's arrays (omega; the amplitudes without a ramp) are read-only
+    for amp in (one, fixed):
+        _steered_step(x, 0.0, 60.0, kernel_constants, 0.05, speeds, 10.0, v0, 0.05, 9.81, W, X, one, fixed, one,
+                      one, amp, one, np.full(1, 0.5), np.zeros((8, 10)), np.empty(8), out)
+    _course(x, speeds, 10.0)
+    _pose(x, np.zeros(10))
+    _speed_interval(speeds, 7.0)
+
+
 class SteeredShipSimulation:
     """The steered ship (see the module docstring). Inputs: rudder command [rad], shaft-speed command [rpm], waves.
     `hold_mean_course(state)` freezes the manoeuvring model at a given state (a steady drift at a fixed heading):
@@ -117,17 +246,22 @@ class SteeredShipSimulation:
         self._initial = dict(heading_deg=heading, rpm=rpm, north=check_finite("north", north),
                              east=check_finite("east", east))
         # one ShipSimulation per table speed: its model, sea-state handling and checks
-        self.wave_models = [ShipSimulation(tables, m, dt=self.dt, fn_index=k, heading_deg=heading)
-                            for k, m in enumerate(memories)]
-        self._stack = ModelStack([s.model for s in self.wave_models])  # all speeds stepped as one
+        self._wave_models = [ShipSimulation(tables, m, dt=self.dt, fn_index=k, heading_deg=heading)
+                             for k, m in enumerate(memories)]
+        self._stack = ModelStack([s.model for s in self._wave_models])  # all speeds stepped as one
         self.manoeuvring.warm_up()   # the per-step kernels compiled (or loaded from numba's cache) now
         self._stack.warm_up()
-        self._max_drift_deg = self.wave_models[0].max_drift_deg
+        _warm_up(self.manoeuvring.kernel_constants)
+        self._max_drift_deg = self._wave_models[0].max_drift_deg
         self.on_warning = on_warning
         self.warnings: list[str] = []
         self._excursion = {"speed": False, "drift": False}
         self.course_log = None  # a list to record the mean course given to the seakeeping models (tests)
-        self._course_cache = None
+        self._course_cache = self._last_drift = None
+        self._kman = self.manoeuvring.kernel_constants
+        self._fade_free = None      # no cross-fade of the sea state running (None: to be found out)
+        self._fuse = COMPILED       # whole steps by _steered_step (False: the parts one by one, as interpreted)
+        self._out = np.empty(44)
         self.reset()
 
     @classmethod
@@ -172,36 +306,57 @@ class SteeredShipSimulation:
         x = self.manoeuvring.straight_run_state(init["rpm"], math.radians(init["heading_deg"]))
         x[3], x[4] = init["north"], init["east"]
         self.state = x
-        self.command = np.array([0.0, init["rpm"]])
+        self._cmd = (0.0, float(init["rpm"]))
         self._held = None
         self.t = 0.0
         for s in self.wave_models:
             s.reset()
+        self._fade_free = None
         self._apply_course()
 
     @property
+    def wave_models(self) -> list[ShipSimulation]:
+        """The seakeeping model of every table speed (hydro.timedomain.simulation.ShipSimulation), up to date (the
+        state of the steps taken together is written to them first: ModelStack.sync)."""
+        self._stack.sync()
+        self._fade_free = None        # whoever takes them may change their sea state
+        return self._wave_models
+
+    @property
+    def command(self) -> np.ndarray:
+        """The commands in force: (rudder [rad], shaft speed [rpm]), as checked by set_rudder and set_rpm."""
+        return np.array(self._cmd)
+
+    @property
+    def weights(self) -> np.ndarray:
+        """The speed-interpolation weights of the table speeds for the present step's course (speed_weights)."""
+        k, f = self._interval
+        return _weights(self.speeds.size, k, f)
+
+    @property
     def max_drift_deg(self) -> float:
-        return self.wave_models[0].max_drift_deg
+        return self._max_drift_deg
 
     def check_drift(self, beta0_deg: float) -> float:
         """The table's drift-range rule (ShipSimulation.check_drift): InputError beyond it; no change."""
-        return self.wave_models[0].check_drift(beta0_deg)
+        return self._wave_models[0].check_drift(beta0_deg)
 
     # ------------------------------------------------------------------ inputs
     def set_rudder(self, rudder_command_rad: float):
         """Rudder command [rad] (+ to starboard); saturated at the rudder limit by the steering gear model."""
-        c = self.manoeuvring.check_command([check_finite("rudder command", rudder_command_rad), self.command[1]])
-        self.command = c.astype(float)
+        c = self.manoeuvring.check_command([check_finite("rudder command", rudder_command_rad), self._cmd[1]])
+        self._cmd = (float(c[0]), float(c[1]))
 
     def set_rpm(self, rpm_command: float):
         """Shaft-speed command [rpm] (>= 0); saturated at the shaft-speed limit by the engine model."""
-        c = self.manoeuvring.check_command([self.command[0], check_finite("shaft-speed command", rpm_command)])
-        self.command = c.astype(float)
+        c = self.manoeuvring.check_command([self._cmd[0], check_finite("shaft-speed command", rpm_command)])
+        self._cmd = (float(c[0]), float(c[1]))
 
     def set_waves(self, spec, ramp_s: float = 30.0):
         """The sea state (hydro.timedomain.simulation.RegularWaveSpec / IrregularSeaSpec / None), as
         ShipSimulation.set_waves, for every speed's seakeeping model."""
         self.wave_models[0].check_waves(spec)
+        self._fade_free = None
         for s in self.wave_models:
             s.set_waves(spec, ramp_s=ramp_s)
 
@@ -229,26 +384,40 @@ class SteeredShipSimulation:
                 self.on_warning(message)
         self._excursion[key] = active
 
+    def _course_warnings(self, U: float, beta0_deg: float, speed_clamped, drift_clamped):
+        """The clamp warnings of a course (once per excursion)."""
+        if speed_clamped != self._excursion["speed"]:
+            self._warn("speed", bool(speed_clamped),
+                       lambda: f"t = {self.t:.2f} s: speed {U:.3f} m/s outside the table's speeds "
+                               f"{self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the wave-frequency coefficients "
+                               "are those of the nearest table speed")
+        if drift_clamped != self._excursion["drift"]:
+            lim = self._max_drift_deg
+            self._warn("drift", bool(drift_clamped),
+                       lambda: f"t = {self.t:.2f} s: drift angle {beta0_deg:.2f} deg beyond the table's +-{lim:g} "
+                               f"deg: the wave-frequency model uses {math.copysign(lim, beta0_deg):g} deg")
+
     def _apply_course(self):
-        """The mean course of the manoeuvring state to every seakeeping model (clamped for the coefficients)."""
-        sk = self._course_inputs()
-        w, clamped = speed_weights(self._speed_list, sk.U)
-        self._warn("speed", clamped, lambda: f"t = {self.t:.2f} s: speed {sk.U:.3f} m/s outside the table's speeds "
-                                             f"{self.speeds[0]:.3f}-{self.speeds[-1]:.3f} m/s: the wave-frequency "
-                                             "coefficients are those of the nearest table speed")
-        lim = self._max_drift_deg
-        b = sk.beta0_deg
-        self._warn("drift", abs(b) > lim, lambda: f"t = {self.t:.2f} s: drift angle {b:.2f} deg beyond the table's "
-                                                  f"+-{lim:g} deg: the wave-frequency model uses "
-                                                  f"{math.copysign(lim, b):g} deg")
-        b = max(-lim, min(lim, b))
-        if not sk.U > 0:
-            raise InputError(f"t = {self.t:.2f} s: speed {sk.U!r} m/s: the seakeeping model needs a forward speed > 0")
+        """The mean course of the manoeuvring state (_course) to every seakeeping model (clamped for the
+        coefficients)."""
+        self._course_inputs()                          # a state that has no course is refused here, naming it
+        U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped = _course(_values(self.state),
+                                                                           _values(self.speeds), self._max_drift_deg)
+        self._course_warnings(U, beta0_deg, speed_clamped, drift_clamped)
+        if not U > 0:
+            raise InputError(f"t = {self.t:.2f} s: speed {U!r} m/s: the seakeeping model needs a forward speed > 0")
         # b lies in the table's drift range (-lim .. lim) by the clamp: Drift(b) is the table's checked drift
-        self._stack.set_course(sk.psi, Drift(b), sk.U, v0_tolerance=V0_TOLERANCE)
-        self.weights = w
+        self._stack.set_course(float(psi), self._drift(b), float(U), v0_tolerance=V0_TOLERANCE)
+        self._interval = (k, f)
         if self.course_log is not None:
-            self.course_log.append((self.t, sk.U, b, sk.heading_deg))
+            self.course_log.append((self.t, float(U), float(b), math.degrees(psi)))
+
+    def _drift(self, b: float) -> Drift:
+        """Drift(b), the last one again for the same b."""
+        d = self._last_drift
+        if d is None or d.beta0_deg != b:
+            d = self._last_drift = Drift(float(b))
+        return d
 
     def _course_inputs(self):
         """seakeeping_inputs of the present manoeuvring state (kept for the state object it was computed for: the
@@ -282,22 +451,82 @@ class SteeredShipSimulation:
 
     def advance_to(self, t_end: float) -> SteeredOutputs:
         """Advance to t_end (>= t) in steps of dt (a shorter last step if needed)."""
-        t_end = check_finite("time", t_end)
+        if type(t_end) is not float or not math.isfinite(t_end):      # (a finite float needs no conversion)
+            t_end = check_finite("time", t_end)
         if t_end < self.t - 1e-9:
             raise InputError(f"target time {t_end} lies before the model time {self.t}")
-        check_advance_steps(self.t, t_end, self.dt)
+        if t_end - self.t > self.dt:                                   # (one step is always within the budget)
+            check_advance_steps(self.t, t_end, self.dt)
+        outputs = None
         while t_end - self.t > 1e-9:
             h = min(self.dt, t_end - self.t)
+            t_next = self.t + h if t_end - (self.t + h) > 1e-9 else t_end
+            if abs(h - self.dt) <= 1e-9:
+                outputs = self._fused_step(t_next)
+                if outputs is not None:
+                    continue
             self._apply_course()
             self._step_manoeuvring(h)
-            t_next = self.t + h if t_end - (self.t + h) > 1e-9 else t_end
             if abs(h - self.dt) <= 1e-9:
                 h = self.dt
             self._step_seakeeping(t_next, h)
-        return self.outputs()
+            outputs = None
+        return self.outputs() if outputs is None else outputs
+
+    def _fused_step(self, t_next: float) -> SteeredOutputs | None:
+        """A whole step of dt to t_next in one kernel call (_steered_step), the same as _apply_course,
+        _step_manoeuvring and _step_seakeeping one after the other; returns the outputs after it, or None (nothing
+        done) when the step must take the parts one by one (a held course, a cross-fade, models out of step, a state
+        the parts refuse with an error)."""
+        if not self._fuse or self._held is not None:
+            return None
+        if self._fade_free is None:         # unknown since the sea state changed or the models stepped by themselves
+            self._fade_free = self._no_fade()
+        if not self._fade_free:
+            return None
+        st = self._stack
+        inputs = st.kernel_inputs(t_next)
+        if inputs is None:
+            return None
+        W, X, v0, g, wave = inputs
+        out = self._out
+        tol = V0_TOLERANCE
+        cmd = self._cmd
+        for _ in range(3):
+            code, j, phase, Xn = _steered_step(self.state, cmd[0], cmd[1], self._kman, self.dt, self.speeds,
+                                               self._max_drift_deg, v0, tol, g, W, X, *wave, out)
+            if code == 0:
+                break
+            if code == 3:
+                return None
+            U, b, psi = float(out[33]), float(out[35]), float(out[36])
+            if code == 1:                                 # re-discretise model j (one per step: ModelStack.set_course)
+                st.rediscretise(j, psi, self._drift(b), U)
+                W, v0 = st._W, st._v0
+                tol = math.inf
+            else:                                         # a wave component has left its chi cell
+                wave = st.gather_cells(psi, t_next, wave[0])
+        else:                                             # pragma: no cover
+            raise RuntimeError("the steered step could not be taken")
+        values = out.tolist()
+        U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped, vn, ve = values[_CRS]
+        if speed_clamped != self._excursion["speed"] or drift_clamped != self._excursion["drift"]:
+            self._course_warnings(U, beta0_deg, speed_clamped, drift_clamped)
+        if self.course_log is not None:
+            self.course_log.append((self.t, U, b, math.degrees(psi)))
+        eta = values[_ETA]
+        st.keep_step(Xn, t_next, psi, b, U, vn * self.dt, ve * self.dt, phase, eta)
+        self._interval = (int(k), f)
+        self.state = out[_X].copy()
+        self.t = t_next
+        o = object.__new__(SteeredOutputs)       # a frozen dataclass made without its per-field __setattr__ calls
+        o.__dict__.update(zip(_POSE_NAMES, values[_POSE]), t=t_next, wave_elevation=eta, rudder_angle=values[8],
+                          shaft_rpm=values[9], speed=values[0], drift_angle=values[_BETA], motions=out[10:15].copy(),
+                          manoeuvring_state=out[_X].copy())
+        return o
 
     def _no_fade(self) -> bool:
-        for s in self.wave_models:
+        for s in self._wave_models:
             if s.fading:
                 return False
         return True
@@ -306,6 +535,7 @@ class SteeredShipSimulation:
         """Every table speed's seakeeping model one step of h to t_next: together (ModelStack.step), or each by
         itself while a cross-fade of the sea state runs."""
         if not (self._no_fade() and self._stack.step(t_next, h)):
+            self._fade_free = None
             for s in self.wave_models:
                 s.advance_to(t_next, outputs=False)
         self.t = t_next
@@ -371,13 +601,12 @@ class SteeredShipSimulation:
         s = self._stack.blend(self.weights)       # wave-frequency (q, qd)
         eta = self._stack.wave_elevation()
         sk = self._course_inputs()
-        u, v, r, xn, ye, psi, p, phi, delta, n = x.tolist()
-        q0, q1, q2, q3, q4, qd0, qd1, qd2, qd3, qd4 = s.tolist()
+        north, east, down, roll, pitch, yaw, u, v, w, p, q, r = _pose(_values(x), _values(s))
         return SteeredOutputs(
-            t=self.t, north=xn - q0 * math.sin(psi), east=ye + q0 * math.cos(psi), down=q1, roll=phi + q2,
-            pitch=q3, yaw=psi + q4, u=u, v=v + qd0, w=qd1, p=p + qd2, q=qd3, r=r + qd4, wave_elevation=float(eta),
-            rudder_angle=delta, shaft_rpm=n, speed=sk.U, drift_angle=sk.beta0, motions=s[0:5],
-            manoeuvring_state=x.copy())
+            t=self.t, north=float(north), east=float(east), down=float(down), roll=float(roll), pitch=float(pitch),
+            yaw=float(yaw), u=float(u), v=float(v), w=float(w), p=float(p), q=float(q), r=float(r),
+            wave_elevation=float(eta), rudder_angle=float(x[8]), shaft_rpm=float(x[9]), speed=sk.U,
+            drift_angle=sk.beta0, motions=s[0:5], manoeuvring_state=x.copy())
 
     def imu(self, outputs: SteeredOutputs | None = None):
         """The inertial sensor's outputs now (hydro.timedomain.simulation.ImuOutputs; REP 103 frames): orientation

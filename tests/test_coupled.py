@@ -336,6 +336,7 @@ def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_s
 
     sims = [SteeredShipSimulation.from_file(multi_speed_path, dt=0.1) for _ in range(2)]
     sims[1]._stack.step = lambda t_new=None, h=None: False    # the reference: every model by itself
+    sims[1]._fuse = False
     for sim in sims:
         sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=250.0, n_frequencies=24, n_directions=5,
                                        spreading_s=2.0, seed=3), ramp_s=5.0)
@@ -360,6 +361,108 @@ def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_s
     assert np.abs(wave).max(axis=0).min() > 0.0
     scale = np.abs(b).max(axis=0)
     assert np.all(np.abs(a - b).max(axis=0) <= 1e-9 * scale), np.abs(a - b).max(axis=0) / scale
+
+
+def test_the_fused_step_equals_the_parts_and_hands_the_models_back(multi_speed_path):
+    """SteeredShipSimulation._fused_step (one kernel call per step, the models' state kept by the stack between
+    steps) against the parts of a step one after the other (_apply_course, _step_manoeuvring, ModelStack.step):
+    a hard turn in a short-crested sea with its ramp (the drift and the speed changing, the lateral-current
+    correction re-discretised, components changing chi cells), the models taken in between (wave_models, imu: the
+    kept state written back), a rudder reversal and a speed below the table's (its warning). Every output to 1e-9
+    of its own size, the models' states, phases, times, positions and mean courses to rounding."""
+    from hydro.timedomain.simulation import IrregularSeaSpec
+
+    sims = [SteeredShipSimulation.from_file(multi_speed_path, dt=0.1) for _ in range(2)]
+    sims[1]._fuse = False                                        # the reference
+    calls = {"fused": 0}
+    fused = sims[0]._fused_step
+
+    def counted(t_next):
+        o = fused(t_next)
+        calls["fused"] += o is not None
+        return o
+
+    sims[0]._fused_step = counted
+    for sim in sims:
+        sim.course_log = []
+        sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=250.0, n_frequencies=24, n_directions=5,
+                                       spreading_s=2.0, seed=3), ramp_s=5.0)
+        sim.set_rudder(math.radians(35.0))
+    rows = [[], []]
+    n_steps = 1500
+    for k in range(1, n_steps + 1):
+        for sim, r in zip(sims, rows):
+            if k == 700:
+                sim.set_rudder(math.radians(-35.0))
+            if k == 200:
+                sim.set_rpm(0.2 * sim.command[1])                # slows down below the table's lowest speed
+            o = sim.advance_to(0.1 * k)
+            r.append([o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r,
+                      o.wave_elevation, o.speed, o.drift_angle, *o.motions, *o.manoeuvring_state])
+            if k in (300, 900):                                  # the models taken: their state written back
+                assert np.array_equal(sim.weights, sim.weights)
+        if k in (300, 900):
+            a, b = (s.wave_models for s in sims)
+            for ma, mb in zip((s.model for s in a), (s.model for s in b)):
+                assert np.allclose(ma.state, mb.state, rtol=0, atol=1e-9 * np.abs(mb.state).max())
+                assert np.allclose(ma._F_prev, mb._F_prev, rtol=0, atol=1e-9 * np.abs(mb._F_prev).max())
+                assert np.allclose(ma._phase, mb._phase, rtol=0, atol=1e-9)
+                assert ma.t == mb.t and ma.north == pytest.approx(mb.north, rel=1e-12)
+                assert ma.east == pytest.approx(mb.east, rel=1e-12, abs=1e-9)
+                assert ma.heading == pytest.approx(mb.heading, rel=1e-12)
+                assert ma.drift.beta0_deg == pytest.approx(mb.drift.beta0_deg, rel=1e-9)
+                assert ma.course_speed == pytest.approx(mb.course_speed, rel=1e-12)
+                assert ma._v0_discretised == pytest.approx(mb._v0_discretised, rel=1e-9)
+        if k == 600:
+            fa, fb = (np.array(s.imu().linear_acceleration) for s in sims)
+            assert np.allclose(fa, fb, rtol=0, atol=1e-9 * np.abs(fb).max())
+    assert calls["fused"] == n_steps
+    a, b = np.array(rows[0]), np.array(rows[1])
+    assert np.degrees(np.abs(b[:, 5] - b[0, 5]).max()) > 20.0               # across cells of the chi grid
+    scale = np.maximum(np.abs(b).max(axis=0), 1e-300)
+    assert np.all(np.abs(a - b).max(axis=0) <= 1e-9 * scale), (np.abs(a - b).max(axis=0) / scale)
+    print(f"speed {b[:, 13].min():.2f}-{b[:, 13].max():.2f} m/s, table {sims[0].speeds}; {sims[0].warnings}")
+    assert sims[0].warnings == sims[1].warnings and any("outside the table's speeds" in w for w in sims[0].warnings)
+    la, lb = (np.array(s.course_log) for s in sims)
+    assert la.shape == lb.shape == (n_steps, 4) and np.allclose(la, lb, rtol=1e-12, atol=1e-12)
+
+
+def test_the_steered_step_kernel_changes_nothing_when_it_cannot_step(steered):
+    """_steered_step's refusals (codes 1-3: a model to re-discretise first, a component outside its chi cell, a
+    state that has no course) leave the states, the phases and the manoeuvring state as they were; its step equals
+    its interpreted source."""
+    from hydro.compiled import interpreted
+    from hydro.coupled import _steered_step
+    from hydro.timedomain.simulation import RegularWaveSpec
+
+    sim = _fresh(steered)
+    sim.set_waves(RegularWaveSpec(1.0, 10.0, direction_deg=270.0), ramp_s=0.0)
+    sim.set_rudder(math.radians(20.0))
+    sim.advance_to(60.0)                                         # turning and drifting
+    W, X, v0, g, wave = sim._stack.kernel_inputs(sim.t + sim.dt)
+    n = W.shape[1]
+    cmd, km = sim._cmd, sim._kman
+
+    def call(x=None, v0_=None, tol=math.inf, wave_=None, fn=_steered_step):
+        out = np.full(44, -7.0)
+        Xc = X.copy()
+        r = fn(sim.state if x is None else x, cmd[0], cmd[1], km, sim.dt, sim.speeds, sim._max_drift_deg,
+               v0 if v0_ is None else v0_, tol, g, W, Xc, *(wave if wave_ is None else wave_), out)
+        return r, Xc, out
+
+    (code, j, phase, Xn), Xc, out = call()
+    assert code == 0 and Xn.shape == X.shape and np.array_equal(Xc[:, :n + 5], X[:, :n + 5])
+    (code_i, _, phase_i, Xn_i), _, out_i = call(fn=interpreted(_steered_step))
+    assert code_i == 0 and np.allclose(out, out_i, rtol=1e-12, atol=1e-12 * np.abs(out_i).max())
+    assert np.allclose(Xn[:, :n + 5], Xn_i[:, :n + 5], rtol=0, atol=1e-12 * np.abs(Xn_i[:, :n + 5]).max())
+    assert np.allclose(phase, phase_i, rtol=1e-14, atol=0)
+    bad = sim.state.copy()
+    bad[0] = -1.0
+    refusals = [call(x=bad), call(v0_=v0 + 1.0, tol=0.5), call(wave_=wave[:6] + (wave[6] + 5.0,) + wave[7:])]
+    for ((code, j, phase, Xn), Xc, out), expected in zip(refusals, (3, 1, 2)):
+        assert code == expected and phase is wave[0] and Xn.size == 0
+        assert np.array_equal(Xc[:, :n + 5], X[:, :n + 5]) and np.all(out[:33] == -7.0)
+    assert refusals[1][0][1] == 0                                # the first model to re-discretise
 
 
 def test_a_block_of_steps_together_equals_the_steps_one_by_one(multi_speed_path):

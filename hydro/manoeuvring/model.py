@@ -28,7 +28,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from hydro.compiled import COMPILED, kernel
+from hydro.compiled import COMPILED, interpreted, kernel
 
 from .coefficients import ManoeuvringCoefficients, load_coefficients
 
@@ -65,7 +65,10 @@ def son_nomoto_rates(s, c0, c1, k):
     (c0 = rudder command [rad], c1 = shaft-speed command [rpm]); k: ManoeuvringModel.kernel_constants."""
     (L, rudder_max, T_delta, rudder_rate_max, n_max, n_low, Tm_coef, Tm_low, ga, cRr, cRrrr, cRrrv, xp, wp, tau,
      cpv, cpr, D, KT0, KT1, epsilon, race, fn_coef, thrust_coef, Xuu, t_ded, Xvr, Xvv, Xrr, Xphiphi, cRX, mmy,
-     mmx, ah1, zR, mx_lx, w_gm, n_arm, Minv, m11, pY, pK, pN, _shaft_max_rpm) = k
+     mmx, ah1, zR, mx_lx, w_gm, n_arm) = k[0:38]
+    a11, a12, a13, a21, a22, a23, a31, a32, a33 = k[38:47]      # the inverse mass matrix of (v', p', r')
+    m11 = k[47]
+    pY, pK, pN = k[48:60], k[60:72], k[72:84]
     u_d, v_d, r_d, _, _, psi, p_d, phi, delta, n_rpm = s
     U2 = u_d * u_d + v_d * v_d
     U = math.sqrt(U2)
@@ -101,7 +104,6 @@ def son_nomoto_rates(s, c0, c1, k):
     Y = _poly(pY, v, r, p, phi, t4, t5, t6, t7, t8, t9, t10, t11) + ah1 * FNc - mmx * ur
     K = _poly(pK, v, r, p, phi, t4, t5, t6, t7, t8, t9, t10, t11) - ah1 * zR * FNc + mx_lx * ur - w_gm / U2 * phi
     N = _poly(pN, v, r, p, phi, t4, t5, t6, t7, t8, t9, t10, t11) + n_arm * FNc
-    (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = Minv
     acc = U2 / L
     u_dot = X * acc / m11
     v_dot = (a11 * Y + a12 * K + a13 * N) * acc
@@ -186,17 +188,18 @@ class ManoeuvringModel:
         self._c.mmy = c.m + c.my
         self._c.mmx = c.m + c.mx
         a = self.actuators
-        # the constants of son_nomoto_rates in one tuple of floats (bound to locals there in one unpacking)
-        f = float
-        self.kernel_constants = (
-            self.L, a.rudder_max, a.rudder_time_constant, a.rudder_rate_max, a.shaft_max_rpm / 60.0,
-            a.shaft_low_speed_rps, a.shaft_time_constant_coefficient, a.shaft_time_constant_low,
-            c.ga, c.cRr, c.cRrrr, c.cRrrv, c.xp, c.wp, c.tau, c.cpv, c.cpr, self._D, c.KT0, c.KT1, c.epsilon,
-            self._race, self._fn_coef, self._thrust_coef, c.Xuu, c.t, c.Xvr, c.Xvv, c.Xrr, c.Xphiphi, c.cRX, c.mmy,
-            c.mmx, self._ah1, c.zR, c.mx * c.lx, self._w_coef * self._gm_over_L, self._n_arm, self._Minv,
-            self._m11, self._poly["Y"], self._poly["K"], self._poly["N"], a.shaft_max_rpm)
-        self.kernel_constants = tuple(tuple(tuple(f(z) for z in y) if isinstance(y, tuple) else f(y) for y in x)
-                                      if isinstance(x, tuple) else f(x) for x in self.kernel_constants)
+        # the constants of son_nomoto_rates, 85 floats in the order it reads them (k[0:38] the scalars, k[38:47]
+        # the inverse mass matrix by rows, k[47] m11, k[48:84] the Y, K, N hull polynomials, k[84] the shaft
+        # limit): a tuple for the interpreter, an array for the compiled kernels (quicker to pass than a tuple)
+        flat = [self.L, a.rudder_max, a.rudder_time_constant, a.rudder_rate_max, a.shaft_max_rpm / 60.0,
+                a.shaft_low_speed_rps, a.shaft_time_constant_coefficient, a.shaft_time_constant_low,
+                c.ga, c.cRr, c.cRrrr, c.cRrrv, c.xp, c.wp, c.tau, c.cpv, c.cpr, self._D, c.KT0, c.KT1, c.epsilon,
+                self._race, self._fn_coef, self._thrust_coef, c.Xuu, c.t, c.Xvr, c.Xvv, c.Xrr, c.Xphiphi, c.cRX,
+                c.mmy, c.mmx, self._ah1, c.zR, c.mx * c.lx, self._w_coef * self._gm_over_L, self._n_arm,
+                *(x for row in self._Minv for x in row), self._m11, *self._poly["Y"], *self._poly["K"],
+                *self._poly["N"], a.shaft_max_rpm]
+        flat = tuple(float(x) for x in flat)
+        self.kernel_constants = np.array(flat) if COMPILED else flat
 
     def warm_up(self):
         """Call the kernels once (son_nomoto_rk4, son_nomoto_run) so that their compilation, or loading from numba's
@@ -402,6 +405,12 @@ class SeakeepingInputs:
         return math.degrees(self.psi)
 
 
+@kernel
+def drift_angle_of(u, v, r, x_from_origin):
+    """beta0 = -(v + x_from_origin r) / u [rad] (drift_angle_beta0 of the velocities u > 0, v, r)."""
+    return -(v + x_from_origin * r) / u
+
+
 def drift_angle_beta0(state, x_from_origin: float = 0.0):
     """The paper's drift angle beta0 [rad] of a state (or states (..., 10)): beta0 = -v_x/u, with v_x = v + x r the
     lateral velocity at x_from_origin [m, + forward of the model's origin, the centre of gravity].
@@ -418,7 +427,7 @@ def drift_angle_beta0(state, x_from_origin: float = 0.0):
     u, v, r = x[..., U_], x[..., V_], x[..., R_]
     if np.any(u <= 0.0):
         raise ValueError("state surge velocity u must be > 0 m/s for a drift angle")
-    return -(v + x_from_origin * r) / u
+    return interpreted(drift_angle_of)(u, v, r, x_from_origin)
 
 
 def _drift_angle_of_values(values: list, x_from_origin: float) -> float:
@@ -428,7 +437,7 @@ def _drift_angle_of_values(values: list, x_from_origin: float) -> float:
     u, v, r = values[U_], values[V_], values[R_]
     if not u > 0.0:
         raise ValueError("state surge velocity u must be > 0 m/s for a drift angle")
-    return -(v + x_from_origin * r) / u
+    return interpreted(drift_angle_of)(u, v, r, x_from_origin)
 
 
 def seakeeping_inputs(state, x_from_origin: float = 0.0) -> SeakeepingInputs:

@@ -350,7 +350,10 @@ class ShipMotionModel:
         Ac, Bc = self._system_matrices()
         self._Ac, self._Bc = Ac, Bc
         self._partial = {}  # step length -> (Phi, G0, G1) for steps other than dt (advance_to)
-        self.Phi, self.G0, self.G1 = foh_discretisation(Ac, Bc, self.dt)
+        # one BLAS thread: for matrices of ~100 rows a second thread costs more than it saves (twice the time when
+        # the other core is busy), and a manoeuvring ship re-discretises while it runs
+        with _blas_controller().limit(limits=1, user_api="blas"):
+            self.Phi, self.G0, self.G1 = foh_discretisation(Ac, Bc, self.dt)
         self._modal_cache = None  # the modal form of run(), computed when a block run needs it
 
     @property

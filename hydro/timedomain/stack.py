@@ -41,6 +41,8 @@ from hydro.timedomain.model import _MIRROR10, ShipMotionModel
 
 __all__ = ["ModelStack"]
 
+_CALM = tuple(np.empty(0) for _ in range(7)) + (np.empty((0, 0)), np.empty(0))   # kernel_inputs' wave in calm water
+
 
 @kernel
 def _linear_step(W, X, S):
@@ -99,6 +101,23 @@ def _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi
     return phase, F
 
 
+class _Live:
+    """The models' state while the stack keeps it (ModelStack.keep_step .. sync): X (K, n + 10), time, mean course
+    (heading, beta0_deg, speed), the last step's position change d, the phases (None in calm water), the wave
+    elevation, the common position (shared: all models at one position when it began) and the constant part of
+    the wave inputs (sea)."""
+
+    __slots__ = ("X", "t", "course", "d", "phase", "elevation", "north", "east", "shared", "sea")
+
+    def __init__(self, models):
+        m0 = models[0]
+        self.shared = all(m.north == m0.north and m.east == m0.east for m in models)
+        self.north, self.east = m0.north, m0.east
+        self.phase = None if m0._components is None else m0._phase
+        self.elevation = 0.0
+        self.sea = None
+
+
 class ModelStack:
     """K ShipMotionModels of one ship and time step (the same sea state set on each), stepped together (see the
     module docstring)."""
@@ -112,7 +131,7 @@ class ModelStack:
         self.models = list(models)
         self.dt = dt
         self._system_key = self._sea_key = self._cells = self._S = self._elevation = self._phase = None
-        self._dt_phis = self._sea_refs = None
+        self._dt_phis = self._sea_refs = self._live = None
 
     @staticmethod
     def warm_up():
@@ -135,6 +154,7 @@ class ModelStack:
         one model per call (the first whose V0 has moved by more than v0_tolerance; the others at the next calls):
         one matrix exponential per step instead of K at once, so a step's cost has no K-fold spike. A model's V0
         correction therefore lags by at most K - 1 steps beyond the tolerance."""
+        self.sync()
         done = False
         for m in self.models:
             before = m.Phi
@@ -169,6 +189,7 @@ class ModelStack:
             self._system_key = key
             self._system_refs = mats  # keeps the ids in the key unique
         self._dt_phis = [m.Phi for m in self.models] if h == self.dt else None
+        self._v0 = np.array([m._v0_discretised if m.current_correction else math.nan for m in self.models])
         return self._W
 
     def _sea(self):
@@ -197,6 +218,7 @@ class ModelStack:
     def steppable(self) -> bool:
         """True when the next step can be taken together: every model at the same time, all in calm water or
         all with wave components (the same sea state set on each: their gains, ramps included, are model 0's)."""
+        self.sync()
         m0 = self.models[0]
         calm = m0._components is None
         return all(m.t == m0.t and (m._components is None) == calm for m in self.models)
@@ -227,6 +249,99 @@ class ModelStack:
         _linear_step(W, X, S)
         self._store(S, t_new, vn * h, ve * h, phase)
         return True
+
+    # ------------------------------------------------------------------ fused steps (hydro.coupled)
+    def kernel_inputs(self, t_new: float):
+        """What a caller's own kernel needs for a step of dt of every model to t_new (hydro.coupled._steered_step):
+        (W, X, v0, g, wave) with W = [Phi | G0 | G1] (_system), X (K, n + 10) the models' states and previous
+        forces in [:, :n + 5] (_load_states), v0 the V0 of each model's discretisation (NaN: no lateral-current
+        correction), g, and wave = (phases, omega, nu cos mu, nu sin mu, amplitudes at t_new, cell slope, cell
+        offset, R, buffer) of _wave_forces (empty arrays in calm water); None when the models must step by themselves
+        (steppable). The caller hands the step back with keep_step."""
+        live = self._live
+        if live is None:
+            if not self.steppable():
+                return None
+            self._system(self.dt)
+            FF = self._sea()
+            X = self._load_states()
+            phase = None if FF is None else self.models[0]._phase
+        else:                             # the models untouched since the last fused step: its state goes on
+            X, phase = live.X, live.phase
+            sea = live.sea
+            if sea is not None and (sea[0] is self._cells) and t_new >= sea[1]:   # constant gains: the same arrays
+                return self._W, X, self._v0, sea[2], (phase,) + sea[3]
+        m0 = self.models[0]
+        wave = self._wave(t_new, phase, m0.heading)
+        if live is not None and phase is not None:
+            steady = -math.inf if m0._sea is None else m0._sea.steady_after
+            live.sea = (self._cells, steady, m0.g, wave[1:]) if t_new >= steady else None
+        return self._W, X, self._v0, m0.g, wave
+
+    def _wave(self, t_new: float, phase, heading: float):
+        """kernel_inputs' wave: _CALM when phase is None, else the components' arrays, their amplitudes at t_new
+        and the chi cells (gathered at `heading` if there are none)."""
+        if phase is None:
+            return _CALM
+        m0 = self.models[0]
+        c = m0._components
+        if self._cells is None:
+            self._cells = self._gather_cells(heading, c)
+        slope, offset, R, coef = self._cells
+        return (phase, c.omega, self._k_cos, self._k_sin, m0._amplitudes(t_new), slope, offset, R, coef)
+
+    def rediscretise(self, k: int, heading_rad: float, drift: Drift, speed: float):
+        """Model k's mean course set (ShipMotionModel.set_checked_course, V0 re-discretised) during fused steps; the
+        stacked matrices with it. The model's dynamic state is not touched (it may be kept by the stack)."""
+        self.models[k].set_checked_course(heading_rad, drift, speed)
+        self._system(self.dt)
+
+    def gather_cells(self, psi: float, t_new: float, phase):
+        """The chi cells at heading psi gathered again: the `wave` of kernel_inputs (of the phases given) with them."""
+        self._cells = None
+        return self._wave(t_new, phase, psi)
+
+    def keep_step(self, X: np.ndarray, t_new: float, heading_rad: float, beta0_deg: float, speed: float,
+                  d_north: float, d_east: float, phase, elevation: float):
+        """A step a caller computed from kernel_inputs: X (K, n + 10) with the new states and forces in [:, :n + 5],
+        the mean course it was taken on (heading [rad], a drift angle in the table's range [deg], speed; the
+        re-discretisations done), the time, the position moved, the phases and the wave elevation at t_new (the
+        last two ignored in calm water). The stack keeps it (the models are written at the next sync): the
+        models must not be used directly before sync()."""
+        live = self._live
+        if live is None:
+            live = self._live = _Live(self.models)
+        live.X, live.t, live.course, live.d = X, t_new, (heading_rad, beta0_deg, speed), (d_north, d_east)
+        if live.phase is not None:
+            live.phase, live.elevation = phase, elevation
+        live.north += d_north
+        live.east += d_east
+        if not live.shared:                     # each model its own position: written at once
+            self.sync()
+
+    def sync(self):
+        """Write the state kept from fused steps (keep_step) to the models: their states, previous forces, time,
+        position, phases and mean course. Every other method of the stack calls it first."""
+        live = self._live
+        if live is None:
+            return
+        self._live = None
+        heading, beta0_deg, speed = live.course
+        drift = Drift(beta0_deg)
+        for m in self.models:
+            m.heading = heading
+            m.drift = drift
+            m.beta0 = drift.beta0
+            m.course_speed = speed
+        S = np.ascontiguousarray(live.X[:, :self._n + 5])
+        if live.shared:
+            self._store(S, live.t, 0.0, 0.0, live.phase)
+            for m in self.models:
+                m.north, m.east = live.north, live.east
+        else:
+            self._store(S, live.t, *live.d, live.phase)
+        if live.phase is not None:
+            self._elevation = (live.t, float(live.elevation))
 
     def _load_states(self) -> np.ndarray:
         """The kernels' input X (K, n + 10) with every model's state and previous force in [:, :n + 5]."""
@@ -349,6 +464,9 @@ class ModelStack:
     def wave_elevation(self) -> float:
         """The wave elevation at the ship's origin now (the models share it): from the last step together, or
         model 0's own."""
+        live = self._live
+        if live is not None:
+            return float(live.elevation) if live.phase is not None else self.models[0].wave_elevation()
         m0 = self.models[0]
         e = self._elevation
         if e is not None and e[0] == m0.t and m0._phase is self._phase:
@@ -360,6 +478,8 @@ class ModelStack:
         one array per model, by default each model's (q, qd), (10,)."""
         if values is not None:
             return weights @ np.stack(values)
+        if self._live is not None:
+            return weights @ self._live.X[:, :10]
         S = self._S
         if S is None or not all(m.state.base is S for m in self.models):   # a model stepped by itself since
             S = np.stack([m.state[:10] for m in self.models])
