@@ -13,7 +13,8 @@ the speed U = u, the drift angle beta0 = -v/u (the paper's sign, V0 = -U beta0 =
 seakeeping model by its exact first-order hold. The published pose is the sum: position and heading of the
 manoeuvring model plus the wave-frequency sway and yaw, the manoeuvring heel plus the wave-frequency roll, heave and
 pitch from the seakeeping model alone. The wave-frequency motion does not feed back into the manoeuvring model (no
-mean wave drift forces, no added resistance).
+mean wave drift forces, no added resistance). With the kernels compiled, a whole step of dt is one call of
+`_steered_step` (the hand-over, the RK4 step and the step of all table speeds; docs/theory/coupling.md section 4).
 
 Speed as a state: the table holds several Froude numbers; one seakeeping model per table speed runs on the common
 mean course (each with the kinematics of the true speed: encounter frequencies, V0, tau) and the wave-frequency

@@ -27,6 +27,11 @@ False, doing nothing, when the models are not in step (different times, or a sea
 takes m steps of dt with the course held, the forces of the block from one matrix product. A ramp of the sea state
 is stepped together (the gains of model 0 at the new time); the caller keeps cross-fades, whose end replaces the
 components, to the models themselves (hydro.coupled).
+
+A caller with its own compiled step (hydro.coupled._steered_step: the manoeuvring step and this one in one call)
+takes the stacked arrays from `kernel_inputs`, hands each step back with `keep_step` and re-discretises through
+`rediscretise`; the stack then keeps the models' states, phases, time, position and course itself and writes them
+to the models at `sync()`, which every other method calls first (so do the callers before they touch a model).
 """
 
 from __future__ import annotations
