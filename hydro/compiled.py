@@ -31,13 +31,21 @@ _NUMBA = _numba()
 COMPILED = _NUMBA is not None
 
 
-def kernel(fn):
-    """fn compiled by numba (nopython, no GIL held, cached on disk), or fn itself without numba."""
+def kernel(fn=None, *, inline: bool = False):
+    """fn compiled by numba (nopython, no GIL held, cached on disk), or fn itself without numba.
+
+    ``@kernel(inline=True)``: a small helper that other kernels call per element, compiled into each caller
+    (numba's inline='always') instead of being called through its own entry point."""
+    if fn is None:
+        return lambda f: kernel(f, inline=inline)
     if _NUMBA is None:
         return fn
+    options = dict(cache=True, nogil=True)
+    if inline:
+        options["inline"] = "always"
     with warnings.catch_warnings():   # a read-only source folder (an FMU's resources): compiled without the cache
         warnings.simplefilter("ignore", _NUMBA.NumbaWarning)
-        return _NUMBA.njit(cache=True, nogil=True)(fn)
+        return _NUMBA.njit(**options)(fn)
 
 
 def interpreted(fn):

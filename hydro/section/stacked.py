@@ -25,9 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from hydro.compiled import COMPILED
+from hydro.section import kernels
 from hydro.section.drift_problem import DriftSectionResult, contour_node_values
-from hydro.section.green import (drift_influence_from_nodes, green_wave_at_nodes, node_offsets,
-                                 node_values_from_offsets, wave_influence_from_nodes)
+from hydro.section.green import (_e_minus_itheta, drift_influence_from_nodes, green_wave_at_nodes,
+                                 node_offsets, node_values_from_offsets, wave_influence_from_nodes)
 
 __all__ = ["solve_stack"]
 
@@ -100,23 +102,40 @@ class _Symmetric:
 
 class _StackedLeastSquares:
     """QR factorisations of the collocation systems of every frequency of a block (one per parity for a
-    symmetric section), A = D + 1/2 on the body rows; solve returns R^-1 Q^H b (least squares)."""
+    symmetric section), A = D + 1/2 on the body rows; solve returns R^-1 Q^H b (least squares).
 
-    def __init__(self, D_op: tuple, n_body: int):
+    with_pinv: keep R^-1 Q^H itself (``pinv``, the drift problem's left factors need it). Without it, and with the
+    compiled kernels, only LAPACK's compact factorisation is kept (numpy's qr mode 'raw': no explicit Q) and each
+    solve applies the reflectors and the back substitution to its right-hand sides
+    (``kernels.least_squares_from_raw_qr``), a third of the work for a few right-hand sides."""
+
+    def __init__(self, D_op: tuple, n_body: int, with_pinv: bool = True):
         diag = np.arange(n_body)
         self.n_body = n_body
         nf = D_op[0].shape[0]
+        self.n_freq = nf
         A = np.concatenate(D_op, axis=0)  # the parities one after the other: one factorisation call for all
         A[:, diag, diag] += 0.5
+        self.A = [A[k * nf:(k + 1) * nf] for k in range(len(D_op))]
+        self.pinv = None
+        if not with_pinv and COMPILED:
+            self._raw = np.linalg.qr(A, mode="raw")
+            return
         Q, R = np.linalg.qr(A, mode="reduced")
         # R is upper triangular: LU with partial pivoting leaves it as it is (no row exchanges, unit L), so this is
         # the back substitution R X = Q^H, done once for every right-hand side to come
         pinv = np.linalg.solve(R, np.swapaxes(Q.conj(), 1, 2))
-        self.A = [A[k * nf:(k + 1) * nf] for k in range(len(D_op))]
         self.pinv = [pinv[k * nf:(k + 1) * nf] for k in range(len(D_op))]
 
     def solve(self, rhs: list) -> list:
-        return [P @ b for P, b in zip(self.pinv, rhs)]
+        if self.pinv is not None:
+            return [P @ b for P, b in zip(self.pinv, rhs)]
+        h, tau = self._raw
+        b = np.ascontiguousarray(np.concatenate(rhs, axis=0))
+        x = np.empty((b.shape[0], h.shape[1], b.shape[2]), complex)
+        kernels.least_squares_from_raw_qr(h, tau, b, x)
+        nf = self.n_freq
+        return [x[k * nf:(k + 1) * nf] for k in range(len(rhs))]
 
     def body_residual(self, phi: list, rhs: list) -> np.ndarray:
         """Per frequency: the relative residual of the body equations (the largest over the parities), as
@@ -160,6 +179,12 @@ def _geometry(solver) -> dict:
             waterline_extrapolation=(L[0] / (L[0] + L[1]), L[-1] / (L[-1] + L[-2])),
             dy_functionals=(-(NL * nz) @ ds_matrix, NL * ny),
         )
+        if COMPILED:  # the node offsets' frequency-independent factors and the panel data of the compiled kernels
+            solver._stack_geometry["kernel_geometry"] = (
+                *kernels.offsets_geometry(offsets), np.ascontiguousarray(solver._field_y[:rows]),
+                np.ascontiguousarray(solver._field_z[:rows]), np.ascontiguousarray(solver.panels.y),
+                np.ascontiguousarray(solver.panels.z))
+            solver._stack_geometry["e_minus_itheta"] = np.ascontiguousarray(_e_minus_itheta(solver.panels))
     return solver._stack_geometry
 
 
@@ -202,10 +227,9 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
     vn = np.concatenate([np.broadcast_to(solver.normals, (nf, n, 3)), -np.swapaxes(dn_panel / solver._L, 1, 2)],
                         axis=2)
 
-    nv = node_values_from_offsets(geo["offsets"], Kc)
-    Gw, Dw = wave_influence_from_nodes(nv, panels)
-    G_op = ops.pair(geo["G_rank"] + Gw)
-    lsq = _StackedLeastSquares(ops.pair(geo["D_rank"] + Dw), geo["n_body"])
+    G_full, D_full, nv = _influence(geo, panels, K, drift)
+    G_op = ops.pair(G_full)
+    lsq = _StackedLeastSquares(ops.pair(D_full), geo["n_body"], with_pinv=drift)
     vn_p = ops.split(vn)
     rhs = ops.apply(G_op, vn_p)
     phi_p = lsq.solve(rhs)
@@ -237,6 +261,27 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
             residual=float(body_res[f]),
         ))
     return out
+
+
+def _influence(geo, panels, K: np.ndarray, node_values: bool):
+    """The influence matrices G = G_rank + G_wave, D = D_rank + D_wave (n_freq, rows, n_panels) at the wave numbers
+    K, and the node values (NodeValues of the stack) when node_values is true (the drift problem), else None.
+
+    Without the node values and with the compiled kernels: ``kernels.wave_influence_stack``, node by node, nothing
+    stored but the matrices. With them (or interpreted): the numpy functions of hydro.section.green. The O(tau)
+    kernels divide differences of node values by K^2 (``drift_influence_from_nodes``), where the last-digit
+    differences of two ways of evaluating the node values grow to ~1e-11 relative at the lowest frequencies; the
+    drift problem keeps the node values of the one-frequency solver, operation for operation."""
+    Kc = K[:, None, None]
+    if node_values or not COMPILED:
+        nv = node_values_from_offsets(geo["offsets"], Kc)
+        Gw, Dw = wave_influence_from_nodes(nv, panels)
+        return geo["G_rank"] + Gw, geo["D_rank"] + Dw, (nv if node_values else None)
+    shape = (K.size,) + geo["G_rank"].shape
+    G, D = np.empty(shape, complex), np.empty(shape, complex)
+    kernels.wave_influence_stack(K, *geo["kernel_geometry"], geo["e_minus_itheta"], geo["G_rank"], geo["D_rank"],
+                                 *kernels.table_arrays(), G, D)
+    return G, D, None
 
 
 def _incident(solver, geo, waves: np.ndarray):

@@ -1,0 +1,277 @@
+"""Compiled kernels of the 2D section solver (docs/theory/compiled_kernels.md, "Section kernels").
+
+The wave part of the influence coefficients (``hydro.section.green.wave_influence_from_nodes`` of the node values of
+``node_values_from_offsets``) and the drift kernels' node quantities are, for a stack of frequencies, a few million
+evaluations of the scaled exponential integral E(u) = e^u E1(u) (``hydro.section.special.exp1_scaled``) and of
+the complex logarithm and exponential. As numpy array expressions each of them is a pass over memory with
+temporaries; here the same formulas are one loop per (frequency, field row) over the panel nodes, with
+
+* E(u) by the same method as ``exp1_scaled`` (series for |u| < R_SMALL, the same Taylor table for
+  R_SMALL <= |u| < R_CF, the same Gauss-Laguerre rule beyond; the exact imaginary part on the cut), one point at a
+  time (``exp1_scaled_point``);
+* the frequency-independent factors taken out of the loop: with Z = K q, q = (z + zeta) + j(eta - y) (the node
+  offsets), ln Z = ln K + ln q (so ln|Z| and arg Z, and the arg of u = -Z that selects the table sector, come from
+  ln|q|, arg q, arg(-q) computed once per section), |u| = K |q|, and
+  e^{-Z} = e^{-K(z - j y)} e^{-K(zeta + j eta)}: a field-row factor times a node factor, 2 (rows + nodes) complex
+  exponentials per frequency instead of rows x nodes.
+
+Numerically these agree with the numpy route to rounding (ln K + ln|q| against ln|K q| is one ulp of ln|Z|;
+e^{-Z} from the two factors differs by a few ulp of the phase K |eta - y| <= ~15 rad); tests/test_section_kernels.py
+compares the two and the compiled kernels with their interpreted source. The kernels are written for numba
+(``hydro.compiled.kernel``); interpreted, the solver keeps the numpy route (hydro.section.stacked), for which the
+kernels' Python loops would be far slower.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+
+from hydro.compiled import kernel
+from hydro.section import special
+
+__all__ = ["exp1_scaled_point", "wave_influence_stack", "node_values_stack", "offsets_geometry", "table_arrays"]
+
+_PI = math.pi
+_R_SMALL = special.R_SMALL
+_R_CF = special.R_CF
+
+
+def offsets_geometry(offsets: np.ndarray) -> tuple:
+    """The frequency-independent factors of the node values of ``offsets`` q (n_rows, n_nodes) complex: |q|, ln|q|,
+    arg q and arg u for u = -K q (K > 0; the upper side of the cut when Im u = 0, as ``green._wave_function_S``)."""
+    q = np.ascontiguousarray(offsets, dtype=np.complex128)
+    absq = np.abs(q)
+    with np.errstate(divide="ignore"):
+        logabs = np.log(absq)
+    arg_q = np.arctan2(q.imag, q.real)
+    u_im = -q.imag
+    u_im = np.where(u_im == 0.0, 0.0, u_im)   # -0.0 -> +0.0: the upper side of the cut
+    arg_u = np.arctan2(u_im, -q.real)
+    return q, absq, logabs, arg_q, arg_u
+
+
+_TABLE_ARRAYS = None
+
+
+def _even_count(c: np.ndarray) -> np.ndarray:
+    """Coefficients along the last axis padded with a zero to an even count (the even/odd Horner pairs)."""
+    if c.shape[-1] % 2:
+        c = np.concatenate([c, np.zeros(c.shape[:-1] + (1,), c.dtype)], axis=-1)
+    return np.ascontiguousarray(c)
+
+
+def _series_cut_radii(c: np.ndarray, tol: float = 2.0 ** -54 * 0.55) -> np.ndarray:
+    """rho_p (p = 0 .. len(c)/2 - 1): below |u| = rho_p the terms c_k u^k, k >= 2p, of the series sum to less than
+    tol (0.55 <= |E1(u)| for |u| <= R_SMALL: a relative error < 2^-54), by bisection; rho_0 = 0 (never cut)."""
+    k = np.arange(c.size)
+    out = np.zeros(c.size // 2)
+    for p in range(1, c.size // 2):
+        tail = lambda r: np.sum(np.abs(c[2 * p:]) * r ** k[2 * p:])
+        lo, hi = 0.0, special.R_SMALL
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if tail(mid) < tol else (lo, mid)
+        out[p] = lo
+    return out
+
+
+def table_arrays() -> tuple:
+    """(u0, coef (n_cells, n_terms), small-series coefficients, Gauss-Laguerre nodes and weights (largest node
+    first), index = (a1, a0, b1, b0, ncol, 0, the series' cut radii)) of ``special.exp1_scaled``'s table and
+    series, laid out for ``exp1_scaled_point`` (coefficient counts padded with zeros to even counts)."""
+    global _TABLE_ARRAYS
+    if _TABLE_ARRAYS is None:
+        tab = special._table()
+        c_small = _even_count(np.asarray(special._C_SMALL, dtype=np.float64))
+        _TABLE_ARRAYS = (np.ascontiguousarray(tab.u0), _even_count(tab.coef.T), c_small,
+                         np.ascontiguousarray(special._GL_X[::-1]), np.ascontiguousarray(special._GL_W[::-1]),
+                         np.r_[tab.a1, tab.a0, tab.b1, tab.b0, float(tab.ncol), 0.0, _series_cut_radii(c_small)])
+    return _TABLE_ARRAYS
+
+
+@kernel(inline=True)
+def exp1_scaled_point(ur, ui, r, log_r, arg, eu, u0, coef, c_small, gl_x, gl_w, index):
+    """E(u) = e^u E1(u) of ``special.exp1_scaled`` at one point u = ur + i ui (ui = +0 on the cut's upper side),
+    given r = |u|, log_r = ln|u|, arg = arg u and eu = e^u; the table arrays as ``table_arrays``.
+
+    The polynomials (the series' F(u), a cell's Taylor expansion in h = u - u0) are evaluated as
+    p(h) = p_even(h^2) + h p_odd(h^2), two Horner recurrences side by side (half the dependent steps of one).
+    The series is cut after the last term that can matter at |u| (``index[6:]``: the radii below which the
+    top pairs of terms are below 2^-54 of the sum)."""
+    if r < _R_SMALL:                                          # series: E = e^u (F(u) - ln u)
+        if r == 0.0:
+            return complex(np.inf, 0.0)
+        hr, hi = ur, ui
+        h2r = hr * hr - hi * hi
+        h2i = 2.0 * hr * hi
+        m = c_small.shape[0] - 2
+        while m > 0 and r < index[6 + m // 2]:                # drop the pairs too small to matter
+            m -= 2
+        er, ei = c_small[m], 0.0
+        odr, odi = c_small[m + 1], 0.0
+        for k in range(m - 2, -1, -2):
+            t = er * h2r - ei * h2i + c_small[k]
+            ei = er * h2i + ei * h2r
+            er = t
+            t = odr * h2r - odi * h2i + c_small[k + 1]
+            odi = odr * h2i + odi * h2r
+            odr = t
+        fr = er + (odr * hr - odi * hi) - log_r
+        fi = ei + (odr * hi + odi * hr) - arg
+        return complex(fr * eu.real - fi * eu.imag, fr * eu.imag + fi * eu.real)
+    if r < _R_CF:                                             # Taylor table about the cell's node u0
+        ring = int(log_r * index[0] + index[1])
+        cell = ring * int(index[4]) + int(arg * index[2] + index[3])
+        c0 = u0[cell]
+        hr = ur - c0.real
+        hi = ui - c0.imag
+        h2r = hr * hr - hi * hi
+        h2i = 2.0 * hr * hi
+        m = coef.shape[1] - 2
+        c = coef[cell, m]
+        er, ei = c.real, c.imag
+        c = coef[cell, m + 1]
+        odr, odi = c.real, c.imag
+        for k in range(m - 2, -1, -2):
+            c = coef[cell, k]
+            t = er * h2r - ei * h2i + c.real
+            ei = er * h2i + ei * h2r + c.imag
+            er = t
+            c = coef[cell, k + 1]
+            t = odr * h2r - odi * h2i + c.real
+            odi = odr * h2i + odi * h2r + c.imag
+            odr = t
+        acc = complex(er + (odr * hr - odi * hi), ei + (odr * hi + odi * hr))
+    else:                                                     # Gauss-Laguerre, smallest term first
+        if math.isinf(r):
+            return complex(0.0, 0.0)
+        u = complex(ur, ui)
+        acc = complex(0.0, 0.0)
+        for k in range(gl_x.shape[0]):
+            acc += gl_w[k] / (u + gl_x[k])
+    if ui == 0.0 and ur < 0.0:                                # on the cut: Im E = -+ pi e^{-x} exactly
+        acc = complex(acc.real, -math.copysign(_PI * math.exp(ur), ui))
+    return acc
+
+
+@kernel
+def node_values_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y, node_z,
+                      u0, coef, c_small, gl_x, gl_w, index, S, logZ, emZ):
+    """``green.node_values_from_offsets`` of the offsets q = (z + zeta) + j(eta - y) (n_rows, n_nodes) at the wave
+    numbers K (n_freq,): fills S, ln Z and e^{-Z} (n_freq, n_rows, n_nodes). row_y/row_z: the field points,
+    node_y/node_z: the panel nodes; absq ... arg_u from ``offsets_geometry``."""
+    nf = K.shape[0]
+    n_rows, n_nodes = q.shape
+    col = np.empty(n_nodes, dtype=np.complex128)
+    for f in range(nf):
+        k = K[f]
+        log_k = math.log(k)
+        for j in range(n_nodes):
+            col[j] = cmath.exp(complex(-k * node_z[j], -k * node_y[j]))
+        for i in range(n_rows):
+            row = cmath.exp(complex(-k * row_z[i], k * row_y[i]))
+            for j in range(n_nodes):
+                eu = row * col[j]
+                zr = k * q[i, j].real
+                zi = k * q[i, j].imag
+                ui = -zi
+                upper = ui >= 0.0
+                if ui == 0.0:
+                    ui = 0.0
+                E = exp1_scaled_point(-zr, ui, k * absq[i, j], log_k + logabs[i, j], arg_u[i, j], eu,
+                                      u0, coef, c_small, gl_x, gl_w, index)
+                if upper:
+                    S[f, i, j] = E + complex(-_PI * eu.imag, _PI * eu.real)
+                else:
+                    S[f, i, j] = E + complex(_PI * eu.imag, -_PI * eu.real)
+                logZ[f, i, j] = complex(log_k + logabs[i, j], arg_q[i, j])
+                emZ[f, i, j] = eu
+
+
+@kernel
+def wave_influence_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y, node_z, e_mith, G_rank, D_rank,
+                         u0, coef, c_small, gl_x, gl_w, index, G, D):
+    """G = G_rank + G_wave, D = D_rank + D_wave (n_freq, n_rows, n_panels) of ``green.wave_influence_from_nodes``
+    for the node values of ``node_values_stack`` (same arguments), computed node by node without storing them:
+        G_wave = [Re(e^{-j theta} dH1) + i Re(-e^{-j theta} d e^{-Z})] / K,   H1 = (S + ln Z)/pi,
+        D_wave = Im(dS)/pi - i Im(d e^{-Z}),
+    d = value at the panel's second node minus the value at its first, e_mith = e^{-j theta} per panel."""
+    nf = K.shape[0]
+    n_rows, n_nodes = q.shape
+    col = np.empty(n_nodes, dtype=np.complex128)
+    for f in range(nf):
+        k = K[f]
+        log_k = math.log(k)
+        for j in range(n_nodes):
+            col[j] = cmath.exp(complex(-k * node_z[j], -k * node_y[j]))
+        for i in range(n_rows):
+            row = cmath.exp(complex(-k * row_z[i], k * row_y[i]))
+            s_prev_im = 0.0
+            h_prev_re = 0.0
+            h_prev_im = 0.0
+            e_prev = complex(0.0, 0.0)
+            for j in range(n_nodes):
+                eu = row * col[j]
+                zr = k * q[i, j].real
+                zi = k * q[i, j].imag
+                ui = -zi
+                upper = ui >= 0.0
+                if ui == 0.0:
+                    ui = 0.0
+                E = exp1_scaled_point(-zr, ui, k * absq[i, j], log_k + logabs[i, j], arg_u[i, j], eu,
+                                      u0, coef, c_small, gl_x, gl_w, index)
+                if upper:
+                    s_re = E.real - _PI * eu.imag
+                    s_im = E.imag + _PI * eu.real
+                else:
+                    s_re = E.real + _PI * eu.imag
+                    s_im = E.imag - _PI * eu.real
+                h_re = (s_re + (log_k + logabs[i, j])) / _PI
+                h_im = (s_im + arg_q[i, j]) / _PI
+                if j > 0:
+                    p = j - 1
+                    em = e_mith[p]
+                    dh_re = h_re - h_prev_re
+                    dh_im = h_im - h_prev_im
+                    de = eu - e_prev
+                    g_re = (em.real * dh_re - em.imag * dh_im) / k
+                    g_im = -(em.real * de.real - em.imag * de.imag) / k
+                    G[f, i, p] = complex(G_rank[i, p] + g_re, g_im)
+                    D[f, i, p] = complex(D_rank[i, p] + (s_im - s_prev_im) / _PI, -de.imag)
+                s_prev_im = s_im
+                h_prev_re = h_re
+                h_prev_im = h_im
+                e_prev = eu
+
+
+@kernel
+def least_squares_from_raw_qr(h, tau, b, x):
+    """x = R^-1 (Q^H b)[:n] for each matrix of a stack factorised by ``numpy.linalg.qr(A, mode='raw')``: the
+    least-squares solutions of A x = b. h (n_mat, n, m) holds LAPACK's geqrf result transposed (row k: column k of
+    R above the diagonal, the Householder vector v_k below it, v_k[k] = 1), tau (n_mat, n) the reflector factors
+    (Q = H_0 ... H_{n-1}, H_k = I - tau_k v_k v_k^H); b (n_mat, m, n_rhs), x (n_mat, n, n_rhs) filled."""
+    n_mat, n, m = h.shape
+    n_rhs = b.shape[2]
+    w = np.empty(m, dtype=np.complex128)
+    for a in range(n_mat):
+        for c in range(n_rhs):
+            for r in range(m):
+                w[r] = b[a, r, c]
+            for k in range(n):                      # w <- H_k^H w = w - conj(tau_k) v_k (v_k^H w)
+                s = w[k]
+                for r in range(k + 1, m):
+                    v = h[a, k, r]
+                    s += complex(v.real * w[r].real + v.imag * w[r].imag, v.real * w[r].imag - v.imag * w[r].real)
+                t = tau[a, k]
+                s = complex(t.real * s.real + t.imag * s.imag, t.real * s.imag - t.imag * s.real)
+                w[k] -= s
+                for r in range(k + 1, m):
+                    w[r] -= s * h[a, k, r]
+            for i in range(n - 1, -1, -1):          # back substitution, R[i, j] = h[j, i]
+                s = w[i]
+                for j in range(i + 1, n):
+                    s -= h[a, j, i] * x[a, j, c]
+                x[a, i, c] = s / h[a, i, i]
