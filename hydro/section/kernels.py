@@ -32,7 +32,8 @@ import numpy as np
 from hydro.compiled import kernel
 from hydro.section import special
 
-__all__ = ["exp1_scaled_point", "wave_influence_stack", "node_values_stack", "offsets_geometry", "table_arrays"]
+__all__ = ["exp1_scaled_point", "wave_influence_stack", "node_values_stack", "far_field_integrals",
+           "least_squares_from_raw_qr", "offsets_geometry", "table_arrays"]
 
 _PI = math.pi
 _R_SMALL = special.R_SMALL
@@ -194,14 +195,23 @@ def node_values_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y, no
 @kernel
 def wave_influence_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y, node_z, e_mith, G_rank, D_rank,
                          u0, coef, c_small, gl_x, gl_w, index, G, D):
-    """G = G_rank + G_wave, D = D_rank + D_wave (n_freq, n_rows, n_panels) of ``green.wave_influence_from_nodes``
-    for the node values of ``node_values_stack`` (same arguments), computed node by node without storing them:
+    """G = G_rank + G_wave, D = D_rank + D_wave of ``green.wave_influence_from_nodes`` for the node values of
+    ``node_values_stack`` (same arguments), computed node by node without storing them:
         G_wave = [Re(e^{-j theta} dH1) + i Re(-e^{-j theta} d e^{-Z})] / K,   H1 = (S + ln Z)/pi,
         D_wave = Im(dS)/pi - i Im(d e^{-Z}),
-    d = value at the panel's second node minus the value at its first, e_mith = e^{-j theta} per panel."""
+    d = value at the panel's second node minus the value at its first, e_mith = e^{-j theta} per panel.
+
+    G, D: (1, n_freq, n_rows, n_panels) receive the matrices; or, for a mirror-symmetric panel set (panel p and
+    n_panels-1-p mirror images), (2, n_freq, n_rows, n_panels/2) receive their parity pairs
+    M+- = M[:, :h] +- M[:, mirror] (``stacked._Symmetric.pair``)."""
     nf = K.shape[0]
     n_rows, n_nodes = q.shape
+    n = n_nodes - 1
+    paired = G.shape[0] == 2
+    h = G.shape[3]
     col = np.empty(n_nodes, dtype=np.complex128)
+    g_row = np.empty(n, dtype=np.complex128)
+    d_row = np.empty(n, dtype=np.complex128)
     for f in range(nf):
         k = K[f]
         log_k = math.log(k)
@@ -239,12 +249,46 @@ def wave_influence_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y,
                     de = eu - e_prev
                     g_re = (em.real * dh_re - em.imag * dh_im) / k
                     g_im = -(em.real * de.real - em.imag * de.imag) / k
-                    G[f, i, p] = complex(G_rank[i, p] + g_re, g_im)
-                    D[f, i, p] = complex(D_rank[i, p] + (s_im - s_prev_im) / _PI, -de.imag)
+                    g_row[p] = complex(G_rank[i, p] + g_re, g_im)
+                    d_row[p] = complex(D_rank[i, p] + (s_im - s_prev_im) / _PI, -de.imag)
                 s_prev_im = s_im
                 h_prev_re = h_re
                 h_prev_im = h_im
                 e_prev = eu
+            if paired:
+                for p in range(h):
+                    G[0, f, i, p] = g_row[p] + g_row[n - 1 - p]
+                    G[1, f, i, p] = g_row[p] - g_row[n - 1 - p]
+                    D[0, f, i, p] = d_row[p] + d_row[n - 1 - p]
+                    D[1, f, i, p] = d_row[p] - d_row[n - 1 - p]
+            else:
+                for p in range(n):
+                    G[0, f, i, p] = g_row[p]
+                    D[0, f, i, p] = d_row[p]
+
+
+@kernel
+def far_field_integrals(K, gy, gz, gw, ny, nz, E_int, dE_int):
+    """Panel integrals of E+- = e^{-K(zeta -+ i eta)} and of dE+-/dn = E+- (-K n_z +- i K n_y) (the normal constant
+    on a panel) for ``SectionSolver._far_field``, by the Gauss points (gy, gz, weights gw: (n_panels, order)), for
+    every K (n_freq,): E_int, dE_int (n_freq, 2, n_panels), index 0 for the + side (y -> +inf), 1 for the - side."""
+    nf = K.shape[0]
+    n, order = gy.shape
+    for f in range(nf):
+        k = K[f]
+        for p in range(n):
+            c_sum = 0.0
+            s_sum = 0.0
+            for o in range(order):
+                a = math.exp(-k * gz[p, o]) * gw[p, o]
+                c_sum += a * math.cos(k * gy[p, o])
+                s_sum += a * math.sin(k * gy[p, o])
+            e_plus = complex(c_sum, s_sum)
+            e_minus = complex(c_sum, -s_sum)
+            E_int[f, 0, p] = e_plus
+            E_int[f, 1, p] = e_minus
+            dE_int[f, 0, p] = e_plus * complex(-k * nz[p], k * ny[p])
+            dE_int[f, 1, p] = e_minus * complex(-k * nz[p], -k * ny[p])
 
 
 @kernel
@@ -275,3 +319,4 @@ def least_squares_from_raw_qr(h, tau, b, x):
                 for j in range(i + 1, n):
                     s -= h[a, j, i] * x[a, j, c]
                 x[a, i, c] = s / h[a, i, i]
+

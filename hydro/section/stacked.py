@@ -109,12 +109,15 @@ class _StackedLeastSquares:
     solve applies the reflectors and the back substitution to its right-hand sides
     (``kernels.least_squares_from_raw_qr``), a third of the work for a few right-hand sides."""
 
-    def __init__(self, D_op: tuple, n_body: int, with_pinv: bool = True):
+    def __init__(self, D_op: tuple, n_body: int, with_pinv: bool = True, stacked: np.ndarray | None = None):
+        """stacked: the parts of D_op one after the other in one (n_parts * n_freq, rows, cols) array, when the
+        caller has them so (it becomes A, modified in place)."""
         diag = np.arange(n_body)
         self.n_body = n_body
         nf = D_op[0].shape[0]
         self.n_freq = nf
-        A = np.concatenate(D_op, axis=0)  # the parities one after the other: one factorisation call for all
+        # the parities one after the other: one factorisation call for all
+        A = np.concatenate(D_op, axis=0) if stacked is None else stacked
         A[:, diag, diag] += 0.5
         self.A = [A[k * nf:(k + 1) * nf] for k in range(len(D_op))]
         self.pinv = None
@@ -227,9 +230,8 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
     vn = np.concatenate([np.broadcast_to(solver.normals, (nf, n, 3)), -np.swapaxes(dn_panel / solver._L, 1, 2)],
                         axis=2)
 
-    G_full, D_full, nv = _influence(geo, panels, K, drift)
-    G_op = ops.pair(G_full)
-    lsq = _StackedLeastSquares(ops.pair(D_full), geo["n_body"], with_pinv=drift)
+    G_op, D_op, D_stacked, nv = _influence(geo, panels, K, drift)
+    lsq = _StackedLeastSquares(D_op, geo["n_body"], with_pinv=drift, stacked=D_stacked)
     vn_p = ops.split(vn)
     rhs = ops.apply(G_op, vn_p)
     phi_p = lsq.solve(rhs)
@@ -264,24 +266,27 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
 
 
 def _influence(geo, panels, K: np.ndarray, node_values: bool):
-    """The influence matrices G = G_rank + G_wave, D = D_rank + D_wave (n_freq, rows, n_panels) at the wave numbers
-    K, and the node values (NodeValues of the stack) when node_values is true (the drift problem), else None.
+    """The influence matrices G = G_rank + G_wave, D = D_rank + D_wave at the wave numbers K as the operator pairs
+    of ``geo["ops"]`` (tuples of (n_freq, rows, cols) arrays), D's parts also one after the other in one array
+    (n_parts * n_freq, rows, cols) or None, and the node values (NodeValues of the stack) when node_values is true
+    (the drift problem), else None.
 
     Without the node values and with the compiled kernels: ``kernels.wave_influence_stack``, node by node, nothing
-    stored but the matrices. With them (or interpreted): the numpy functions of hydro.section.green. The O(tau)
-    kernels divide differences of node values by K^2 (``drift_influence_from_nodes``), where the last-digit
+    stored but the (paired) matrices. With them (or interpreted): the numpy functions of hydro.section.green. The
+    O(tau) kernels divide differences of node values by K^2 (``drift_influence_from_nodes``), where the last-digit
     differences of two ways of evaluating the node values grow to ~1e-11 relative at the lowest frequencies; the
     drift problem keeps the node values of the one-frequency solver, operation for operation."""
-    Kc = K[:, None, None]
+    ops = geo["ops"]
     if node_values or not COMPILED:
-        nv = node_values_from_offsets(geo["offsets"], Kc)
+        nv = node_values_from_offsets(geo["offsets"], K[:, None, None])
         Gw, Dw = wave_influence_from_nodes(nv, panels)
-        return geo["G_rank"] + Gw, geo["D_rank"] + Dw, (nv if node_values else None)
-    shape = (K.size,) + geo["G_rank"].shape
+        return ops.pair(geo["G_rank"] + Gw), ops.pair(geo["D_rank"] + Dw), None, (nv if node_values else None)
+    rows, n = geo["G_rank"].shape
+    shape = (2, K.size, rows, n // 2) if ops.n_parts == 2 else (1, K.size, rows, n)
     G, D = np.empty(shape, complex), np.empty(shape, complex)
     kernels.wave_influence_stack(K, *geo["kernel_geometry"], geo["e_minus_itheta"], geo["G_rank"], geo["D_rank"],
                                  *kernels.table_arrays(), G, D)
-    return G, D, None
+    return tuple(G), tuple(D), D.reshape((-1,) + shape[2:]), None
 
 
 def _incident(solver, geo, waves: np.ndarray):
@@ -325,6 +330,13 @@ def _far_field(solver, Kc: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """``SectionSolver._far_field`` of the radiation potentials phi (n_freq, n_panels, 3) (normal velocities: the
     generalised normals): (n_freq, 2, 3)."""
     out = np.zeros((phi.shape[0], 2, phi.shape[2]), complex)
+    if COMPILED:
+        K = np.ascontiguousarray(Kc[:, 0, 0])
+        Ei, dEi = (np.empty((K.size, 2, solver.panels.n), complex) for _ in range(2))
+        kernels.far_field_integrals(K, solver._gy, solver._gz, solver._gw, solver._ny, solver._nz, Ei, dEi)
+        for s in range(2):
+            out[:, s] = 1j * (Ei[:, s] @ solver.normals - np.einsum("fpj,fp->fj", phi, dEi[:, s]))
+        return out
     for s, sign in enumerate((+1.0, -1.0)):
         E = np.exp(-Kc * (solver._gz - 1j * sign * solver._gy))
         dE = E * (-Kc * solver._nz[:, None] + 1j * sign * Kc * solver._ny[:, None])
