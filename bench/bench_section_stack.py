@@ -1,5 +1,8 @@
 """Cost of one S-175 section's table work, frequency by frequency (SectionSolver.solve) against stacked
-(SectionSolver.solve_frequencies), and the stacked cost for several block sizes (SectionSolver.STACK_ELEMENTS).
+(SectionSolver.solve_frequencies), and the stacked cost for several block sizes (SectionSolver.STACK_ELEMENTS);
+then the radiation-only work of the zero-drift section database (no waves, no O(tau) problem) for several block
+sizes of the compiled kernels' path (SectionSolver.STACK_ELEMENTS_COMPILED; with HYDRO_JIT=0 that path is not
+taken and the line says so).
 
 The work is what the table builder's 2D worker does for one wet section (hydro.strip.kernels): the 96 grid
 frequencies, radiation + scattering of the table's waves + the O(tau) problem, on the fine panel count. Prints CPU
@@ -75,6 +78,20 @@ def main():
             t = cpu_best(lambda: s.solve_frequencies(grid, waves=waves, drift=True, wave_potentials=False))
             mark = "  (default)" if elements == default else ""
             print(f"  stacked, STACK_ELEMENTS = {elements:7d}       : {t:6.3f} s  -> {t_one / t:4.1f}x{mark}  [{load}]")
+        s.STACK_ELEMENTS = default
+        from hydro.compiled import COMPILED
+
+        radiation_grid = np.geomspace(0.05, 3.0, 96)
+        print(f"  radiation only, {radiation_grid.size} frequencies (the zero-drift database's work), "
+              f"compiled kernels: {COMPILED}")
+        if COMPILED:
+            default_c = SectionSolver.STACK_ELEMENTS_COMPILED
+            for elements in (default_c // 4, default_c // 2, default_c, 2 * default_c, 8 * default_c):
+                s.STACK_ELEMENTS_COMPILED = elements
+                load = _load()
+                t = cpu_best(lambda: s.solve_frequencies(radiation_grid), repeat=5)
+                mark = "  (default)" if elements == default_c else ""
+                print(f"  stacked, STACK_ELEMENTS_COMPILED = {elements:7d}: {t:6.3f} s{mark}  [{load}]")
 
 
 if __name__ == "__main__":

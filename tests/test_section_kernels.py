@@ -228,7 +228,7 @@ def test_radiation_only_stack_equals_one_frequency_solves(symmetric):
     b = s.panels.half_breadth
     omegas = np.sqrt(np.geomspace(3e-4, 4.0, 12) * 9.81 / b)
     waves = [np.c_[nu, nu * rng.uniform(-1, 1, 3)] for nu in (omegas**2 / 9.81)[:, None] * rng.uniform(0.3, 3, (12, 3))]
-    s.STACK_ELEMENTS = 4 * s.panels.n * (s.panels.n + 1)  # several blocks
+    s.STACK_ELEMENTS = s.STACK_ELEMENTS_COMPILED = 4 * s.panels.n * (s.panels.n + 1)  # several blocks
     stacked_results = s.solve_frequencies(omegas, waves=waves)
     for w, wv, a in zip(omegas, waves, stacked_results):
         ref = s.solve(w, waves=wv)

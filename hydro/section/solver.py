@@ -33,6 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from hydro import limits
+from hydro.compiled import COMPILED
 from hydro.section.geometry import Panels, SectionContour
 from hydro.section.drift_problem import DriftSectionResult, solve_drift
 from hydro.section.green import (NodeValues, node_values, panel_influence, rankine_influence, wave_influence_from_nodes)
@@ -236,6 +237,9 @@ class SectionSolver:
     #: (starboard) field rows x nodes x frequencies per block of solve_frequencies: blocks of this size keep the
     #: stacked arrays in the cache (bench/bench_section_stack.py measures the choice)
     STACK_ELEMENTS = 20_000
+    #: the same for the radiation-only solve by the compiled kernels (hydro.section.kernels), which keep no node
+    #: values: larger blocks save Python work per block (bench/bench_section_stack.py)
+    STACK_ELEMENTS_COMPILED = 50_000
 
     def solve_frequencies(self, omegas, waves=None, drift: bool = False,
                           wave_potentials: bool = True) -> list[SectionResult]:
@@ -261,7 +265,8 @@ class SectionSolver:
             raise ValueError(f"waves must be a sequence of one entry per frequency ({omegas.size} frequencies)")
         wave_sets = [_waves_array(wv, w**2 / self.g) for wv, w in zip(waves, omegas)]
         rows = self._n_half_rows if self.symmetric else self._field_y.size
-        block = max(1, self.STACK_ELEMENTS // (rows * (self.panels.n + 1)))
+        elements = self.STACK_ELEMENTS_COMPILED if (COMPILED and not drift) else self.STACK_ELEMENTS
+        block = max(1, elements // (rows * (self.panels.n + 1)))
         out: list[SectionResult] = []
         for start in range(0, omegas.size, block):
             sl = slice(start, start + block)
