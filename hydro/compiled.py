@@ -1,11 +1,12 @@
-"""Compiled per-step kernels (docs/theory/compiled_kernels.md).
+"""Compiled kernels (docs/theory/compiled_kernels.md).
 
 The few functions a time step calls many times (the manoeuvring model's equations and its RK4 step, the stacked
-seakeeping step) are written once, in plain Python on floats, tuples and numpy arrays, and decorated with `kernel`:
-with numba installed it compiles them to machine code (numba.njit, cached on disk next to the source), without it
-(or with the environment variable HYDRO_JIT=0) they run as written. The source is the same either way, so the
-interpreted function (`f.py_func` of a compiled one) is the reference the compiled one is tested against
-(tests/test_compiled.py).
+seakeeping step), and the 2D section solver's loops over panel nodes (hydro.section.kernels), are written once, in
+plain Python on floats, tuples and numpy arrays, and decorated with `kernel`: with numba installed it compiles them
+to machine code (numba.njit, cached on disk next to the source), without it (or with the environment variable
+HYDRO_JIT=0) they run as written. The source is the same either way, so the interpreted function (`f.py_func` of a
+compiled one) is the reference the compiled one is tested against (tests/test_compiled.py,
+tests/test_section_kernels.py).
 """
 
 from __future__ import annotations
