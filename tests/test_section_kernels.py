@@ -250,13 +250,18 @@ omegas = np.sqrt(np.geomspace(1e-3, 4.0, 10) * 9.81 / s.panels.half_breadth)
 res = s.solve_frequencies(omegas, waves=["beam"] * omegas.size)
 out = {f: [np.asarray(getattr(r, f)).ravel().view(float).tolist() for r in res]
        for f in ("added_mass", "damping", "radiation_potential", "diffraction")}
+res = s.solve_frequencies(omegas, waves=["beam"] * omegas.size, drift=True)
+out.update({"drift." + f: [np.asarray(getattr(r.drift, f)).ravel().view(float).tolist() for r in res]
+            for f in ("radiation_tau0", "radiation_tau1", "excitation_tau", "scattering_integral_tau")})
 print(json.dumps({"compiled": compiled.COMPILED, "results": out}))
 """
 
 
 def test_solve_frequencies_interpreted_equals_compiled():
     """HYDRO_JIT=0 (numpy route: green.node_values_from_offsets, the explicit pseudo-inverse) against the compiled
-    kernels, in separate processes: every array to 1e-11 of its own size (K b down to 1e-3)."""
+    kernels, in separate processes, K b from 1e-3 to 4: the radiation-only and scattering arrays to 1e-11 of their
+    own size; the O(tau) parts (with the drift problem: the node values of node_values_stack, whose last-digit
+    differences the O(tau) kernels divide by K^2; measured 1e-12 at K b = 1e-3) to 1e-10."""
     out = {}
     for mode in ("1", "0"):
         env = dict(os.environ, HYDRO_JIT=mode, PYTHONPATH=ROOT)
@@ -267,4 +272,4 @@ def test_solve_frequencies_interpreted_equals_compiled():
     assert out["1"]["compiled"] and not out["0"]["compiled"]
     for f, rows in out["1"]["results"].items():
         for a, b in zip(rows, out["0"]["results"][f]):
-            assert _rel(a, b) <= 1e-11, f
+            assert _rel(a, b) <= (1e-10 if f.startswith("drift.") else 1e-11), f

@@ -164,6 +164,14 @@ class SectionSolver:
 
     # ------------------------------------------------------------------ linear system
     def _node_values(self, K: float) -> NodeValues:
+        """Node values of all field rows at K: with the compiled kernels those of solve_frequencies
+        (``stacked.kernel_node_values``, the same operations per element), else ``green.node_values``."""
+        if COMPILED:
+            from hydro.section import stacked
+
+            nv = stacked.kernel_node_values(stacked._geometry(self), np.array([K]))
+            nv = NodeValues(float(K), nv.Z[0], nv.S[0], nv.logZ[0], nv.emZ[0])
+            return nv.stack(nv.mirrored()) if self.symmetric else nv
         if self.symmetric:
             m = self._n_half_rows
             nv = node_values(self._field_y[:m], self._field_z[:m], self.panels, K)

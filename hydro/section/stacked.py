@@ -28,7 +28,7 @@ import numpy as np
 from hydro.compiled import COMPILED
 from hydro.section import kernels
 from hydro.section.drift_problem import DriftSectionResult, contour_node_values
-from hydro.section.green import (_e_minus_itheta, drift_influence_from_nodes, green_wave_at_nodes,
+from hydro.section.green import (NodeValues, _e_minus_itheta, drift_influence_from_nodes, green_wave_at_nodes,
                                  node_offsets, node_values_from_offsets, wave_influence_from_nodes)
 
 __all__ = ["solve_stack"]
@@ -265,20 +265,32 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
     return out
 
 
+def kernel_node_values(geo, K: np.ndarray) -> NodeValues:
+    """NodeValues of the stack at the wave numbers K (n_freq,) by ``kernels.node_values_stack`` (compiled kernels;
+    ``SectionSolver._node_values`` uses it too, so that the one-frequency solver sees the same node values)."""
+    K = np.ascontiguousarray(K, dtype=float)
+    Kc = K[:, None, None]
+    shape = (K.size,) + geo["offsets"].shape
+    S, logZ, emZ = (np.empty(shape, complex) for _ in range(3))
+    kernels.node_values_stack(K, *geo["kernel_geometry"], *kernels.table_arrays(), S, logZ, emZ)
+    return NodeValues(Kc, Kc * geo["offsets"], S, logZ, emZ)
+
+
 def _influence(geo, panels, K: np.ndarray, node_values: bool):
     """The influence matrices G = G_rank + G_wave, D = D_rank + D_wave at the wave numbers K as the operator pairs
     of ``geo["ops"]`` (tuples of (n_freq, rows, cols) arrays), D's parts also one after the other in one array
     (n_parts * n_freq, rows, cols) or None, and the node values (NodeValues of the stack) when node_values is true
     (the drift problem), else None.
 
-    Without the node values and with the compiled kernels: ``kernels.wave_influence_stack``, node by node, nothing
-    stored but the (paired) matrices. With them (or interpreted): the numpy functions of hydro.section.green. The
-    O(tau) kernels divide differences of node values by K^2 (``drift_influence_from_nodes``), where the last-digit
-    differences of two ways of evaluating the node values grow to ~1e-11 relative at the lowest frequencies; the
-    drift problem keeps the node values of the one-frequency solver, operation for operation."""
+    Compiled: without the node values ``kernels.wave_influence_stack`` (node by node, nothing stored but the paired
+    matrices); with them ``kernels.node_values_stack`` and the numpy functions of hydro.section.green on its node
+    values. Interpreted: the numpy functions throughout. The O(tau) kernels divide differences of node values by
+    K^2 (``drift_influence_from_nodes``), where the last-digit differences between two ways of evaluating the node
+    values grow to ~1e-11 of G*_1 at the lowest frequencies: the one-frequency solver (``SectionSolver._node_values``)
+    takes its node values from the same place as this function, compiled or interpreted."""
     ops = geo["ops"]
-    if node_values or not COMPILED:
-        nv = node_values_from_offsets(geo["offsets"], K[:, None, None])
+    if not COMPILED or node_values:
+        nv = kernel_node_values(geo, K) if COMPILED else node_values_from_offsets(geo["offsets"], K[:, None, None])
         Gw, Dw = wave_influence_from_nodes(nv, panels)
         return ops.pair(geo["G_rank"] + Gw), ops.pair(geo["D_rank"] + Dw), None, (nv if node_values else None)
     rows, n = geo["G_rank"].shape
