@@ -4,7 +4,9 @@
 * the scaled exponential integral one point at a time equals the vectorised ``special.exp1_scaled`` (same method,
   the polynomials evaluated in another order);
 * the influence matrices of ``wave_influence_stack`` equal the numpy route of hydro.section.green
-  (node_values_from_offsets + wave_influence_from_nodes), the parity pairs equal stacked._Symmetric.pair;
+  (node_values_from_offsets + wave_influence_from_nodes), those of ``influence_matrices`` and
+  ``drift_influence_matrices`` (the O(tau) problem's) the numpy functions on the same node values, the parity
+  pairs equal stacked._Symmetric.pair;
 * the least-squares solve from the compact QR equals numpy.linalg.lstsq (an independent method, SVD);
 * the far-field panel integrals equal a direct Gauss sum of the complex exponentials;
 * SectionSolver.solve_frequencies without the drift problem (the path that uses them) equals the one-frequency
@@ -137,6 +139,38 @@ def test_wave_influence_kernel_equals_the_numpy_route(symmetric):
             assert np.array_equal(P[0], plus) and np.array_equal(P[1], minus)
 
 
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_matrices_from_node_values_equal_the_numpy_functions(symmetric):
+    """influence_matrices and drift_influence_matrices (the O(tau) problem's matrices, compiled) against
+    green.wave_influence_from_nodes and green.drift_influence_from_nodes on the same node values, per frequency
+    against each matrix's size. The same formulas in other machine operations (numpy's vector loops fuse
+    multiply-adds): last-digit differences of the terms, differenced along the panel and divided by K in G and G*_0
+    and by K^2 in G*_1 (where the wave part is ~1/K, the differences grow like 1/(K b) relative), so
+    G <= 1e-14 + 1e-16/(K b), G*_0 <= 1e-14 + 3e-15/(K b), G*_1 <= 1e-13 + 3e-14/(K b), the normal-derivative
+    kernels (no division by K) <= 1e-14. The parity pairs are stacked._Symmetric.pair of the full matrices."""
+    s = _solver(symmetric)
+    b = s.panels.half_breadth
+    geo, K = _kernel_inputs(s, np.geomspace(3e-4, 4.0, 25) / b)
+    nv = green.node_values_from_offsets(geo["offsets"], K[:, None, None])
+    em = geo["e_minus_itheta"]
+    G, D = kernels.influence_matrices(nv, em, geo["G_rank"], geo["D_rank"], paired=False)
+    Gw, Dw = green.wave_influence_from_nodes(nv, s.panels)
+    drift = kernels.drift_influence_matrices(nv, em, paired=False)
+    drift_ref = green.drift_influence_from_nodes(nv, s.panels)
+    for f in range(K.size):
+        kb = K[f] * b
+        assert _rel(G[0, f], geo["G_rank"] + Gw[f]) <= 1e-14 + 1e-16 / kb, (f, kb)
+        assert _rel(D[0, f], geo["D_rank"] + Dw[f]) <= 1e-14, (f, kb)
+        for M, ref, tol in zip(drift, drift_ref, (1e-14 + 3e-15 / kb, 1e-14, 1e-13 + 3e-14 / kb, 1e-14)):
+            assert _rel(M[0, f], ref[f]) <= tol, (f, kb, _rel(M[0, f], ref[f]), tol)
+    if symmetric:
+        pair = stacked._Symmetric(s.panels.n).pair
+        for full, paired in zip((G, D) + drift, kernels.influence_matrices(nv, em, geo["G_rank"], geo["D_rank"], True)
+                                + kernels.drift_influence_matrices(nv, em, True)):
+            plus, minus = pair(full[0])
+            assert np.array_equal(paired[0], plus) and np.array_equal(paired[1], minus)
+
+
 def test_node_values_kernel_equals_the_numpy_route():
     """S, ln Z and e^{-Z} of node_values_stack against node_values_from_offsets, against each frequency's largest
     value: ln Z to rounding; e^{-Z} (and S, which contains pi e^{-Z}) from a row factor times a node factor, whose
@@ -172,6 +206,21 @@ def test_the_section_kernels_equal_their_interpreted_source():
     interpreted(kernels.node_values_stack)(K, *geo["kernel_geometry"], *kernels.table_arrays(), *out_i)
     for a, c in zip(out_c, out_i):
         assert _rel(a, c) <= 1e-15
+    nv = green.node_values_from_offsets(geo["offsets"], K[:, None, None])
+    args = kernels._node_arrays(nv)
+    em = geo["e_minus_itheta"]
+    for paired in (False, True):
+        sh = (2, K.size, args[1].shape[1], s.panels.n // 2) if paired else (1, K.size, args[1].shape[1], s.panels.n)
+        out_c, out_i = [np.empty(sh, complex) for _ in range(2)], [np.empty(sh, complex) for _ in range(2)]
+        kernels.influence_from_node_values(args[0], *args[2:], em, geo["G_rank"], geo["D_rank"], *out_c)
+        interpreted(kernels.influence_from_node_values)(args[0], *args[2:], em, geo["G_rank"], geo["D_rank"], *out_i)
+        for a, c in zip(out_c, out_i):
+            assert _rel(a, c) <= 1e-15
+        out_c, out_i = [np.empty(sh, complex) for _ in range(4)], [np.empty(sh, complex) for _ in range(4)]
+        kernels.drift_influence_from_node_values(*args, em, *out_c)
+        interpreted(kernels.drift_influence_from_node_values)(*args, em, *out_i)
+        for a, c in zip(out_c, out_i):
+            assert _rel(a, c) <= 1e-15
     ff_c, ff_i = [np.empty((K.size, 2, s.panels.n), complex) for _ in range(2)], \
         [np.empty((K.size, 2, s.panels.n), complex) for _ in range(2)]
     kernels.far_field_integrals(K, s._gy, s._gz, s._gw, s._ny, s._nz, *ff_c)

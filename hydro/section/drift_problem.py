@@ -44,7 +44,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hydro.section.green import drift_influence_from_nodes, green_wave_at_nodes
+from hydro.compiled import COMPILED
+from hydro.section import kernels
+from hydro.section.green import _e_minus_itheta, drift_influence_from_nodes, green_wave_at_nodes
 
 __all__ = ["DriftSectionResult", "solve_drift", "contour_node_values", "tangential_y_derivative"]
 
@@ -124,7 +126,11 @@ def solve_drift(solver, K, omega, nv, Gm, lsq, phi1, vn1, waves, waterline_terms
     panels = solver.panels
     rho, g = solver.rho, solver.g
     n = panels.n
-    Gs0, Ds0, Gs1, Ds1 = drift_influence_from_nodes(nv, panels)
+    if COMPILED:  # the arithmetic of solve_frequencies (hydro.section.stacked._drift)
+        e_mith = np.ascontiguousarray(_e_minus_itheta(panels))
+        Gs0, Ds0, Gs1, Ds1 = (M[0, 0] for M in kernels.drift_influence_matrices(nv, e_mith, paired=False))
+    else:
+        Gs0, Ds0, Gs1, Ds1 = drift_influence_from_nodes(nv, panels)
     b0 = Ds0 @ phi1 - Gs0 @ vn1
     b1 = Ds1 @ phi1 - Gs1 @ vn1
     phi_nodes = contour_node_values(panels, phi1)

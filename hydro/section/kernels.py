@@ -32,7 +32,8 @@ import numpy as np
 from hydro.compiled import kernel
 from hydro.section import special
 
-__all__ = ["exp1_scaled_point", "wave_influence_stack", "node_values_stack", "far_field_integrals",
+__all__ = ["exp1_scaled_point", "wave_influence_stack", "node_values_stack", "influence_from_node_values",
+           "drift_influence_from_node_values", "influence_matrices", "drift_influence_matrices", "far_field_integrals",
            "least_squares_from_raw_qr", "offsets_geometry", "table_arrays"]
 
 _PI = math.pi
@@ -320,3 +321,127 @@ def least_squares_from_raw_qr(h, tau, b, x):
                     s -= h[a, j, i] * x[a, j, c]
                 x[a, i, c] = s / h[a, i, i]
 
+
+
+@kernel(inline=True)
+def _store_row(M, f, i, row, n):
+    """Row `row` (n_panels,) into M[:, f, i]: as it is (M (1, ...)) or as its parity pair (M (2, n_freq, n_rows,
+    n_panels/2): M+- = row[:h] +- row[mirror], ``stacked._Symmetric.pair``)."""
+    if M.shape[0] == 2:
+        for p in range(M.shape[3]):
+            M[0, f, i, p] = row[p] + row[n - 1 - p]
+            M[1, f, i, p] = row[p] - row[n - 1 - p]
+    else:
+        for p in range(n):
+            M[0, f, i, p] = row[p]
+
+
+@kernel
+def influence_from_node_values(K, S, logZ, emZ, e_mith, G_rank, D_rank, G, D):
+    """G = G_rank + G_wave, D = D_rank + D_wave of ``green.wave_influence_from_nodes`` from stored node values
+    (S, ln Z, e^{-Z}: (n_freq, n_rows, n_nodes)); G, D (1, n_freq, n_rows, n_panels) or parity pairs (2, n_freq,
+    n_rows, n_panels/2). The arithmetic of ``wave_influence_stack`` per element."""
+    nf, n_rows, n_nodes = S.shape
+    n = n_nodes - 1
+    g_row = np.empty(n, dtype=np.complex128)
+    d_row = np.empty(n, dtype=np.complex128)
+    for f in range(nf):
+        k = K[f]
+        for i in range(n_rows):
+            for p in range(n):
+                em = e_mith[p]
+                h_a = S[f, i, p] + logZ[f, i, p]
+                h_b = S[f, i, p + 1] + logZ[f, i, p + 1]
+                dh = complex(h_b.real / _PI - h_a.real / _PI, h_b.imag / _PI - h_a.imag / _PI)
+                de = emZ[f, i, p + 1] - emZ[f, i, p]
+                g_row[p] = complex(G_rank[i, p] + (em.real * dh.real - em.imag * dh.imag) / k,
+                                   -(em.real * de.real - em.imag * de.imag) / k)
+                d_row[p] = complex(D_rank[i, p] + (S[f, i, p + 1].imag - S[f, i, p].imag) / _PI, -de.imag)
+            _store_row(G, f, i, g_row, n)
+            _store_row(D, f, i, d_row, n)
+
+
+@kernel
+def drift_influence_from_node_values(K, Z, S, logZ, emZ, e_mith, Gs0, Ds0, Gs1, Ds1):
+    """G*_0, dG*_0/dn, G*_1, dG*_1/dn of ``green.drift_influence_from_nodes`` from stored node values (Z, S, ln Z,
+    e^{-Z}: (n_freq, n_rows, n_nodes)); outputs as ``influence_from_node_values``'s. With k1 = (Z S + 1)/pi,
+    k2 = -Z e^{-Z}, k1' = (S - Z S - 1)/pi, k2' = (Z - 1) e^{-Z}, K1 = -((Z + 1) S + ln Z)/pi, K2 = (Z + 1) e^{-Z}
+    and d = second node minus first, e = e^{-j theta}:
+        G*_0 = [-2 Re(e j dk2) + 2i Re(e j dk1)] / K,    dG*_0/dn = 2 Re dk2' - 2i Re dk1',
+        G*_1 = -2 [Re(e dK1) + i Re(e dK2)] / K^2,        dG*_1/dn = 2 [Im dk1 + i Im dk2] / K."""
+    nf, n_rows, n_nodes = Z.shape
+    n = n_nodes - 1
+    rows = np.empty((4, n), dtype=np.complex128)
+    prev = np.empty(6, dtype=np.complex128)
+    for f in range(nf):
+        k = K[f]
+        k2 = k * k
+        for i in range(n_rows):
+            for j in range(n_nodes):
+                z = Z[f, i, j]
+                s = S[f, i, j]
+                em = emZ[f, i, j]
+                zs = z * s
+                k1 = complex((zs.real + 1.0) / _PI, zs.imag / _PI)
+                k2n = -(z * em)
+                k1p = complex((s.real - zs.real - 1.0) / _PI, (s.imag - zs.imag) / _PI)
+                k2p = complex(z.real - 1.0, z.imag) * em
+                z1 = complex(z.real + 1.0, z.imag)
+                big1 = -(z1 * s + logZ[f, i, j])
+                big1 = complex(big1.real / _PI, big1.imag / _PI)
+                big2 = z1 * em
+                if j > 0:
+                    p = j - 1
+                    e = e_mith[p]
+                    dk1 = k1 - prev[0]
+                    dk2 = k2n - prev[1]
+                    dk1p = k1p - prev[2]
+                    dk2p = k2p - prev[3]
+                    dK1 = big1 - prev[4]
+                    dK2 = big2 - prev[5]
+                    # e j dk = (-e.imag + j e.real) dk
+                    rows[0, p] = complex(-2.0 * (-e.imag * dk2.real - e.real * dk2.imag) / k,
+                                         2.0 * (-e.imag * dk1.real - e.real * dk1.imag) / k)
+                    rows[1, p] = complex(2.0 * dk2p.real, -2.0 * dk1p.real)
+                    rows[2, p] = complex(-2.0 * (e.real * dK1.real - e.imag * dK1.imag) / k2,
+                                         -2.0 * (e.real * dK2.real - e.imag * dK2.imag) / k2)
+                    rows[3, p] = complex(2.0 * dk1.imag / k, 2.0 * dk2.imag / k)
+                prev[0] = k1
+                prev[1] = k2n
+                prev[2] = k1p
+                prev[3] = k2p
+                prev[4] = big1
+                prev[5] = big2
+            _store_row(Gs0, f, i, rows[0], n)
+            _store_row(Ds0, f, i, rows[1], n)
+            _store_row(Gs1, f, i, rows[2], n)
+            _store_row(Ds1, f, i, rows[3], n)
+
+
+def _node_arrays(nv):
+    """(K (n_freq,), Z, S, ln Z, e^{-Z} (n_freq, n_rows, n_nodes)) of NodeValues of one frequency or a stack."""
+    K = np.atleast_1d(np.asarray(nv.K, dtype=float)).reshape(-1)
+    arrays = [np.ascontiguousarray(a if a.ndim == 3 else a[None]) for a in (nv.Z, nv.S, nv.logZ, nv.emZ)]
+    return (np.ascontiguousarray(K), *arrays)
+
+
+def influence_matrices(nv, e_mith, G_rank, D_rank, paired: bool) -> tuple:
+    """(G, D) by ``influence_from_node_values`` from NodeValues nv (one frequency: K a float, arrays (n_rows,
+    n_nodes); or a stack), each (1 or 2, n_freq, n_rows, cols) (2: parity pairs)."""
+    K, _Z, S, logZ, emZ = _node_arrays(nv)
+    n = S.shape[2] - 1
+    shape = (2, K.size, S.shape[1], n // 2) if paired else (1, K.size, S.shape[1], n)
+    G, D = np.empty(shape, complex), np.empty(shape, complex)
+    influence_from_node_values(K, S, logZ, emZ, e_mith, G_rank, D_rank, G, D)
+    return G, D
+
+
+def drift_influence_matrices(nv, e_mith, paired: bool) -> tuple:
+    """(G*_0, dG*_0/dn, G*_1, dG*_1/dn) by ``drift_influence_from_node_values`` from NodeValues nv, shapes as
+    ``influence_matrices``."""
+    K, Z, S, logZ, emZ = _node_arrays(nv)
+    n = S.shape[2] - 1
+    shape = (2, K.size, S.shape[1], n // 2) if paired else (1, K.size, S.shape[1], n)
+    out = tuple(np.empty(shape, complex) for _ in range(4))
+    drift_influence_from_node_values(K, Z, S, logZ, emZ, e_mith, *out)
+    return out

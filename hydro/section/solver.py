@@ -181,9 +181,16 @@ class SectionSolver:
     def _factorize(self, K: float):
         """Node values, influence matrices (all field rows) and the least-squares factorisation at K."""
         nv = self._node_values(K)
-        Gw, Dw = wave_influence_from_nodes(nv, self.panels)
-        Gm = self._G_rank + Gw
-        Dm = self._D_rank + Dw
+        if COMPILED:  # the arithmetic of solve_frequencies (hydro.section.stacked._influence)
+            from hydro.section import kernels, stacked
+
+            G, D = kernels.influence_matrices(nv, stacked._geometry(self)["e_minus_itheta"], self._G_rank,
+                                              self._D_rank, paired=False)
+            Gm, Dm = G[0, 0], D[0, 0]
+        else:
+            Gw, Dw = wave_influence_from_nodes(nv, self.panels)
+            Gm = self._G_rank + Gw
+            Dm = self._D_rank + Dw
         return nv, Gm, _LeastSquares(Dm, self._n_body_rows, self.symmetric, getattr(self, "_n_half_rows", None))
 
     def _incident(self, waves: np.ndarray):

@@ -283,16 +283,21 @@ def _influence(geo, panels, K: np.ndarray, node_values: bool):
     (the drift problem), else None.
 
     Compiled: without the node values ``kernels.wave_influence_stack`` (node by node, nothing stored but the paired
-    matrices); with them ``kernels.node_values_stack`` and the numpy functions of hydro.section.green on its node
-    values. Interpreted: the numpy functions throughout. The O(tau) kernels divide differences of node values by
-    K^2 (``drift_influence_from_nodes``), where the last-digit differences between two ways of evaluating the node
-    values grow to ~1e-11 of G*_1 at the lowest frequencies: the one-frequency solver (``SectionSolver._node_values``)
-    takes its node values from the same place as this function, compiled or interpreted."""
+    matrices); with them ``kernels.node_values_stack`` and ``kernels.influence_from_node_values``. Interpreted: the
+    numpy functions of hydro.section.green. The O(tau) kernels divide differences of node values by K^2
+    (``drift_influence_from_nodes``), where last-digit differences between two ways of evaluating them grow to
+    ~1e-11 of G*_1 at the lowest frequencies: the one-frequency solver (``SectionSolver._node_values``,
+    ``_factorize``, ``drift_problem.solve_drift``) evaluates node values and matrices the same way as this
+    function, compiled or interpreted."""
     ops = geo["ops"]
-    if not COMPILED or node_values:
-        nv = kernel_node_values(geo, K) if COMPILED else node_values_from_offsets(geo["offsets"], K[:, None, None])
+    if not COMPILED:
+        nv = node_values_from_offsets(geo["offsets"], K[:, None, None])
         Gw, Dw = wave_influence_from_nodes(nv, panels)
         return ops.pair(geo["G_rank"] + Gw), ops.pair(geo["D_rank"] + Dw), None, (nv if node_values else None)
+    if node_values:
+        nv = kernel_node_values(geo, K)
+        G, D = kernels.influence_matrices(nv, geo["e_minus_itheta"], geo["G_rank"], geo["D_rank"], ops.n_parts == 2)
+        return tuple(G), tuple(D), D.reshape((-1,) + D.shape[2:]), nv
     rows, n = geo["G_rank"].shape
     shape = (2, K.size, rows, n // 2) if ops.n_parts == 2 else (1, K.size, rows, n)
     G, D = np.empty(shape, complex), np.empty(shape, complex)
@@ -369,7 +374,11 @@ def _drift(solver, geo, nv, lsq, omegas, phi1, phi1_p, vn1, vn1_p, waves, counts
     panels = solver.panels
     rho, g = solver.rho, solver.g
     n = panels.n
-    Gs0, Ds0, Gs1, Ds1 = (ops.pair(M) for M in drift_influence_from_nodes(nv, panels))
+    if COMPILED:
+        Gs0, Ds0, Gs1, Ds1 = (tuple(M) for M in kernels.drift_influence_matrices(nv, geo["e_minus_itheta"],
+                                                                                 ops.n_parts == 2))
+    else:
+        Gs0, Ds0, Gs1, Ds1 = (ops.pair(M) for M in drift_influence_from_nodes(nv, panels))
     # waterline terms -2i [phi1(Q_p) G(P; Q_p) - phi1(Q_s) G(P; Q_s)], per parity a sum of outer products
     # (row vector) x (column values); phi1 at the waterline nodes extrapolated as contour_node_values does
     e0, e1 = geo["waterline_extrapolation"]
