@@ -5,8 +5,8 @@ wall, a 5-speed table <= 20 s).
 Prints, with the machine load (os.getloadavg) before each measurement and the best of --repeat runs:
   * wall and CPU time (this process + worker processes) of build_tables with all cores and with one worker;
   * where the time goes: a cProfile of the single-worker build, own time summed per part (2D solves: Green
-    functions, least-squares factorisation and solves, drift problem, rest of the 2D solver; strip integration and
-    motions; Ikeda roll damping; other);
+    functions with the compiled section kernels that form the influence matrices, least-squares factorisation and
+    solves, drift problem, rest of the 2D solver; strip integration and motions; Ikeda roll damping; other);
   * the 5-speed table (Fn 0.05-0.25) unless --quick;
   * the CPU time of the zero-drift 13-heading work (SectionDatabase without drift + Seakeeping.rao), and its ratio
     to a PDStrip run of the same work when its CPU time is given with --pdstrip-cpu SECONDS (no PDStrip build is
@@ -89,13 +89,16 @@ def timed(fn, repeat):
 
 # parts of the profile: (label, predicate on (file, function name))
 _PARTS = [
-    ("2D: Green functions (green.py, special.py)", lambda f, n: f.endswith(("section/green.py", "section/special.py"))),
+    ("2D: Green functions (green/special/kernels.py)", lambda f, n: f.endswith(("section/green.py",
+                                                                                 "section/special.py"))
+     or (f.endswith("section/kernels.py") and n not in ("least_squares_from_raw_qr", "far_field_integrals"))),
     ("2D: least squares (numpy/scipy.linalg QR, solves)", lambda f, n: "scipy/linalg" in f or "numpy/linalg" in f
-     or (f.endswith("section/stacked.py") and n in ("__init__", "solve", "body_residual"))),
+     or (f.endswith("section/stacked.py") and n in ("__init__", "solve", "body_residual"))
+     or (f.endswith("section/kernels.py") and n == "least_squares_from_raw_qr")),
     ("2D: drift problem (drift_problem.py, stacked._drift)", lambda f, n: f.endswith("section/drift_problem.py")
      or (f.endswith("section/stacked.py") and n in ("_drift", "project", "rhs"))),
     ("2D: rest of the section solver", lambda f, n: f.endswith(("section/solver.py", "section/geometry.py",
-                                                                 "section/stacked.py"))),
+                                                                 "section/stacked.py", "section/kernels.py"))),
     ("strip integration, motions, tables", lambda f, n: "/hydro/strip/" in f or "/hydro/tables/" in f),
     ("Ikeda roll damping (roll_damping.py)", lambda f, n: f.endswith("ship/roll_damping.py")),
 ]
