@@ -123,6 +123,25 @@ def test_head_seas_no_lateral_motion_at_zero_drift(database):
     assert np.max(np.abs(r.xi[:, [0, 2, 4]])) < 1e-10 * np.max(np.abs(r.xi[:, [1, 3]]))
 
 
+def test_excitation_from_the_starboard_panels_equals_all_panels(database):
+    """Mirror-symmetric sections: StripModel.excitation integrates the incident wave over the starboard panels and
+    takes the port ones as their conjugates (n_4 odd); against the integration over every panel (the database's
+    mirror flags cleared), every force to 1e-14 of its own size, in oblique waves at speed."""
+    model = StripModel(database, 5.0)
+    assert all(database._mirror_half[k] for k in database._wet)
+    om = np.repeat(np.sqrt(2 * np.pi * G / (np.array([0.4, 1.0, 2.5]) * L)), 4)
+    chi = np.tile(np.radians([30.0, 90.0, 135.0, 180.0]), 3)
+    F, F_fk, _ = model.excitation(om, chi)
+    half = dict(database._mirror_half)
+    try:
+        database._mirror_half = {k: 0 for k in half}
+        F_all, F_fk_all, _ = model.excitation(om, chi)
+    finally:
+        database._mirror_half = half
+    for a, b in ((F, F_all), (F_fk, F_fk_all)):
+        assert np.all(np.abs(a - b) <= 1e-14 * np.abs(b).max(axis=0))
+
+
 def test_interpolated_coefficients_match_a_direct_solve(database):
     """The database splines against a 2D solve at an off-grid frequency: <= 0.1 % on the main coefficients."""
     k = 10

@@ -274,6 +274,7 @@ class SectionDatabase:
         if self.drift:
             self._drift_spline = CubicSpline(self.omegas, self.drift_coefficients, axis=1)
         self._geom = {}
+        self._mirror_half = {}  # n/2 where the Gauss points of panel n-1-p mirror those of panel p, else 0
         for k in wet:
             p = self.panels[k]
             gy, gz, gw = p.gauss_points(4)
@@ -281,6 +282,12 @@ class SectionDatabase:
             my, mz = p.midpoints
             n4g = gy * nz[:, None] - (gz - self.roll_centre_z) * ny[:, None]
             self._geom[k] = (gy, gz, gw, ny, nz, n4g)
+            tol = 1e-12 * max(p.half_breadth, float(np.max(p.z)))
+            mirrored = (p.symmetric and p.n % 2 == 0 and np.allclose(gy[::-1, ::-1], -gy, rtol=0, atol=tol)
+                        and np.allclose(gz[::-1, ::-1], gz, rtol=0, atol=tol) and np.array_equal(gw[::-1, ::-1], gw)
+                        and np.allclose(ny[::-1], -ny, rtol=0, atol=1e-12) and np.allclose(nz[::-1], nz, rtol=0, atol=1e-12)
+                        and np.allclose(n4g[::-1, ::-1], -n4g, rtol=0, atol=tol))
+            self._mirror_half[k] = p.n // 2 if mirrored else 0
 
     def check_range(self, omega_e):
         w = np.atleast_1d(omega_e)
@@ -373,15 +380,23 @@ class StripModel:
         for k in self.db._wet:
             gy, gz, gw, ny, nz, n4g = self.db._geom[k]
             xk = self.x[k]
-            # incident potential at the Gauss points, including e^{i nu x cos chi}: (n, n_panels, 4)
-            phase = np.exp(1j * nu * xk * np.cos(chi))
-            phi_i = (1j * g / omega)[:, None, None] * np.exp(-nu[:, None, None] * gz[None] + 1j * nu0[:, None, None] * gy[None])
-            phi_i *= phase[:, None, None]
-            dn = phi_i * (-nu[:, None, None] * nz[None, :, None] + 1j * nu0[:, None, None] * ny[None, :, None])
-            nj = (ny[:, None] * np.ones_like(gy), nz[:, None] * np.ones_like(gy), n4g)
-            for i in range(3):
-                fk2d[:, k, i] = 1j * omega * rho * np.sum(phi_i * nj[i][None] * gw[None], axis=(1, 2))
-            dn_panel = np.sum(dn * gw[None], axis=2)  # (n, n_panels)
+            # incident potential phi_I = a e^{-nu z + i nu0 y}, a = (i g/omega) e^{i nu x cos chi}: the panel
+            # integrals I_p = int e^{-nu z + i nu0 y} ds and the roll moment int n_4 e^{...} ds by the Gauss points
+            amp = (1j * g / omega) * np.exp(1j * nu * xk * np.cos(chi))
+            h = self.db._mirror_half[k]
+            m = h if h else ny.size
+            e = np.exp(-nu[:, None, None] * gz[None, :m] + 1j * nu0[:, None, None] * gy[None, :m]) * gw[None, :m]
+            I_panel = np.sum(e, axis=2)                                # (n, m)
+            I_roll = np.einsum("wpo,po->w", e, n4g[:m])
+            if h:  # mirror-symmetric panels: panel n-1-p mirrors p, where e^{i nu0 y} -> its conjugate, n_4 -> -n_4
+                I_panel = np.concatenate([I_panel, np.conj(I_panel[:, ::-1])], axis=1)
+                I_roll = I_roll - np.conj(I_roll)
+            iwr = 1j * omega * rho * amp
+            fk2d[:, k, 0] = iwr * np.einsum("wp,p->w", I_panel, ny)  # (einsum: no BLAS threads for a small product)
+            fk2d[:, k, 1] = iwr * np.einsum("wp,p->w", I_panel, nz)
+            fk2d[:, k, 2] = iwr * I_roll
+            # int dphi_I/dn ds = a (-nu n_z + i nu0 n_y) I_p (the normal constant on a panel): (n, n_panels)
+            dn_panel = amp[:, None] * (-nu[:, None] * nz[None] + 1j * nu0[:, None] * ny[None]) * I_panel
             phi_rad = self.db.potential(k, omega_e)  # (n, n_panels, 3)
             dif2d[:, k, :] = -1j * omega_e[:, None] * rho * np.einsum("wpi,wp->wi", phi_rad, dn_panel)
         F_fk = np.zeros((n, 5), complex)
