@@ -124,6 +124,31 @@ def test_stacked_without_the_scattering_tau_potentials():
     _compare(stacked, single)
 
 
+def test_the_same_waves_at_several_frequencies(monkeypatch):
+    """A table solves each wave at the four grid frequencies of its stencil: the stacked solver integrates each
+    distinct (nu, nu0) once (stacked.incident_integrals) and still equals the one-frequency solves, in several
+    blocks."""
+    from hydro.section import stacked
+
+    rng = np.random.default_rng(5)
+    for symmetric in (True, False):
+        contour = lewis_form(2.4, 1.0, 0.85) if symmetric else _random_asymmetric(rng)
+        s = SectionSolver(contour, n_panels=24)
+        omegas = np.array([0.5, 0.7, 0.9, 1.2, 1.5])
+        pool = np.c_[rng.uniform(0.02, 0.3, 6), rng.uniform(-0.2, 0.2, 6)]
+        waves = [pool[rng.choice(6, size=int(rng.integers(2, 6)), replace=False)] for _ in omegas]
+        waves[2] = None
+        integrated = []
+        real_incident = stacked._incident
+        monkeypatch.setattr(stacked, "_incident", lambda *a: integrated.append(a[2].shape[0]) or real_incident(*a))
+        s.STACK_ELEMENTS = 2 * s.panels.n * (s.panels.n + 1)
+        stacked_results = s.solve_frequencies(omegas, waves=waves, drift=True)
+        distinct = np.unique(np.concatenate([w for w in waves if w is not None]), axis=0).shape[0]
+        assert integrated == [distinct]
+        monkeypatch.setattr(stacked, "_incident", real_incident)
+        _compare(stacked_results, [s.solve(w, waves=wv, drift=True) for w, wv in zip(omegas, waves)])
+
+
 def test_stacked_without_waves_or_drift_and_beam_waves():
     s = SectionSolver(lewis_form(2.4, 1.0, 0.85), n_panels=30)
     omegas = np.array([0.4, 1.1, 2.5])

@@ -267,7 +267,7 @@ class SectionSolver:
         wave_potentials=False: the drift results keep the O(tau) potentials of the radiation modes only
         (potential_tau0/1 of shape (n_panels, 3)); their forces and integrals are the same, and cheaper.
         """
-        from hydro.section.stacked import solve_stack
+        from hydro.section.stacked import incident_integrals, solve_stack
 
         omegas = np.atleast_1d(np.asarray(omegas, float))
         if omegas.ndim != 1:
@@ -282,10 +282,14 @@ class SectionSolver:
         rows = self._n_half_rows if self.symmetric else self._field_y.size
         elements = self.STACK_ELEMENTS_COMPILED if (COMPILED and not drift) else self.STACK_ELEMENTS
         block = max(1, elements // (rows * (self.panels.n + 1)))
+        incident = incident_integrals(self, wave_sets)     # each distinct wave integrated once for all blocks
+        first = np.concatenate([[0], np.cumsum([w.shape[0] for w in wave_sets])])
         out: list[SectionResult] = []
         for start in range(0, omegas.size, block):
             sl = slice(start, start + block)
-            out.extend(solve_stack(self, omegas[sl], wave_sets[sl], drift, wave_potentials))
+            rows = slice(first[start], first[min(start + block, omegas.size)])
+            block_incident = None if incident is None else (incident[0][rows], incident[1][rows])
+            out.extend(solve_stack(self, omegas[sl], wave_sets[sl], drift, wave_potentials, block_incident))
         return out
 
     def infinite_frequency_added_mass(self) -> np.ndarray:

@@ -191,10 +191,25 @@ def _geometry(solver) -> dict:
     return solver._stack_geometry
 
 
-def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_potentials: bool = True) -> list:
+def incident_integrals(solver, wave_sets: list):
+    """``_incident`` of the waves of wave_sets (checked (n_waves, 2) arrays of (nu, nu0)), all of them one after
+    the other: (int phi_I ds (n_all, n_panels), int phi_I n_j ds (n_all, 3)), or None without waves. The incident
+    wave's integrals depend on (nu, nu0) only, not on the frequency the wave is solved at; a table asks for the same
+    wave at the four grid frequencies of its interpolation stencil, so each distinct wave is integrated once."""
+    if not any(w.shape[0] for w in wave_sets):
+        return None
+    distinct, where = np.unique(np.concatenate(wave_sets), axis=0, return_inverse=True)
+    phi_panel, fk = _incident(solver, _geometry(solver), distinct)
+    where = where.reshape(-1)
+    return phi_panel[where], fk[where]
+
+
+def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_potentials: bool = True,
+                incident=None) -> list:
     """SectionResults of ``solver`` at the frequencies ``omegas`` (checked), wave_sets: one checked (n_waves, 2)
     array of (nu, nu0) per frequency. wave_potentials=False leaves the O(tau) potentials of the scattering problems
-    out of the drift results (their potential_tau0/1 then have the 3 radiation columns only)."""
+    out of the drift results (their potential_tau0/1 then have the 3 radiation columns only). incident: the rows of
+    ``incident_integrals`` for these wave sets, if the caller has them (else they are computed here)."""
     from hydro.section.solver import SectionResult
 
     geo = _geometry(solver)
@@ -221,7 +236,7 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
     nu0 = flat[:, 1][:, None, None]
     # the incident wave's panel integrals int phi_I ds (n_total, n_panels) and Froude-Krylov integrals
     # int phi_I n_j ds (n_total, 3)
-    phi_i_panel, fk_flat = _incident(solver, geo, flat)
+    phi_i_panel, fk_flat = _incident(solver, geo, flat) if incident is None else incident
     # dphi_I/dn = (-nu n_z + i nu0 n_y) phi_I, n constant on a panel: int dphi_I/dn ds = (...) int phi_I ds
     dn_flat = phi_i_panel * (-flat[:, 0][:, None] * solver._nz + 1j * flat[:, 1][:, None] * solver._ny)
     dn_panel = np.zeros((nf, n_waves, n), complex)
