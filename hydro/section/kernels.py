@@ -1,10 +1,10 @@
 """Compiled kernels of the 2D section solver (docs/theory/compiled_kernels.md, "Section kernels").
 
 The wave part of the influence coefficients (``hydro.section.green.wave_influence_from_nodes`` of the node values of
-``node_values_from_offsets``) and the drift kernels' node quantities are, for a stack of frequencies, a few million
-evaluations of the scaled exponential integral E(u) = e^u E1(u) (``hydro.section.special.exp1_scaled``) and of
-the complex logarithm and exponential. As numpy array expressions each of them is a pass over memory with
-temporaries; here the same formulas are one loop per (frequency, field row) over the panel nodes, with
+``node_values_from_offsets``) is, for a stack of frequencies, a few million evaluations of the scaled exponential
+integral E(u) = e^u E1(u) (``hydro.section.special.exp1_scaled``) and of the complex logarithm and exponential. As
+numpy array expressions each of them is a pass over memory with temporaries; here the same formulas are one loop
+per (frequency, field row) over the panel nodes (``wave_influence_stack``, ``node_values_stack``), with
 
 * E(u) by the same method as ``exp1_scaled`` (series for |u| < R_SMALL, the same Taylor table for
   R_SMALL <= |u| < R_CF, the same Gauss-Laguerre rule beyond; the exact imaginary part on the cut), one point at a
@@ -15,11 +15,16 @@ temporaries; here the same formulas are one loop per (frequency, field row) over
   e^{-Z} = e^{-K(z - j y)} e^{-K(zeta + j eta)}: a field-row factor times a node factor, 2 (rows + nodes) complex
   exponentials per frequency instead of rows x nodes.
 
+The O(tau) problem's matrices from stored node values (``influence_from_node_values``,
+``drift_influence_from_node_values``), the least-squares solve from numpy's compact QR
+(``least_squares_from_raw_qr``) and the far-field panel integrals (``far_field_integrals``) are the other kernels.
+
 Numerically these agree with the numpy route to rounding (ln K + ln|q| against ln|K q| is one ulp of ln|Z|;
-e^{-Z} from the two factors differs by a few ulp of the phase K |eta - y| <= ~15 rad); tests/test_section_kernels.py
-compares the two and the compiled kernels with their interpreted source. The kernels are written for numba
-(``hydro.compiled.kernel``); interpreted, the solver keeps the numpy route (hydro.section.stacked), for which the
-kernels' Python loops would be far slower.
+e^{-Z} from the two factors differs by a few ulp of the phase K |eta - y|), amplified where the formulas divide
+node-value differences by K or K^2 at long waves; tests/test_section_kernels.py compares the two and the compiled
+kernels with their interpreted source. The kernels are written for numba (``hydro.compiled.kernel``); interpreted,
+the solver keeps the numpy route (hydro.section.stacked, solver, drift_problem), for which the kernels' Python loops
+would be far slower.
 """
 
 from __future__ import annotations
