@@ -33,6 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from hydro import limits
+from hydro.compiled import COMPILED
 from hydro.section.geometry import Panels, SectionContour
 from hydro.section.drift_problem import DriftSectionResult, solve_drift
 from hydro.section.green import (NodeValues, node_values, panel_influence, rankine_influence, wave_influence_from_nodes)
@@ -163,6 +164,14 @@ class SectionSolver:
 
     # ------------------------------------------------------------------ linear system
     def _node_values(self, K: float) -> NodeValues:
+        """Node values of all field rows at K: with the compiled kernels those of solve_frequencies
+        (``stacked.kernel_node_values``, the same operations per element), else ``green.node_values``."""
+        if COMPILED:
+            from hydro.section import stacked
+
+            nv = stacked.kernel_node_values(stacked._geometry(self), np.array([K]))
+            nv = NodeValues(float(K), nv.Z[0], nv.S[0], nv.logZ[0], nv.emZ[0])
+            return nv.stack(nv.mirrored()) if self.symmetric else nv
         if self.symmetric:
             m = self._n_half_rows
             nv = node_values(self._field_y[:m], self._field_z[:m], self.panels, K)
@@ -172,9 +181,16 @@ class SectionSolver:
     def _factorize(self, K: float):
         """Node values, influence matrices (all field rows) and the least-squares factorisation at K."""
         nv = self._node_values(K)
-        Gw, Dw = wave_influence_from_nodes(nv, self.panels)
-        Gm = self._G_rank + Gw
-        Dm = self._D_rank + Dw
+        if COMPILED:  # the arithmetic of solve_frequencies (hydro.section.stacked._influence)
+            from hydro.section import kernels, stacked
+
+            G, D = kernels.influence_matrices(nv, stacked._geometry(self)["e_minus_itheta"], self._G_rank,
+                                              self._D_rank, paired=False)
+            Gm, Dm = G[0, 0], D[0, 0]
+        else:
+            Gw, Dw = wave_influence_from_nodes(nv, self.panels)
+            Gm = self._G_rank + Gw
+            Dm = self._D_rank + Dw
         return nv, Gm, _LeastSquares(Dm, self._n_body_rows, self.symmetric, getattr(self, "_n_half_rows", None))
 
     def _incident(self, waves: np.ndarray):
@@ -236,6 +252,9 @@ class SectionSolver:
     #: (starboard) field rows x nodes x frequencies per block of solve_frequencies: blocks of this size keep the
     #: stacked arrays in the cache (bench/bench_section_stack.py measures the choice)
     STACK_ELEMENTS = 20_000
+    #: the same for the radiation-only solve by the compiled kernels (hydro.section.kernels), which keep no node
+    #: values: larger blocks save Python work per block (bench/bench_section_stack.py)
+    STACK_ELEMENTS_COMPILED = 50_000
 
     def solve_frequencies(self, omegas, waves=None, drift: bool = False,
                           wave_potentials: bool = True) -> list[SectionResult]:
@@ -248,7 +267,7 @@ class SectionSolver:
         wave_potentials=False: the drift results keep the O(tau) potentials of the radiation modes only
         (potential_tau0/1 of shape (n_panels, 3)); their forces and integrals are the same, and cheaper.
         """
-        from hydro.section.stacked import solve_stack
+        from hydro.section.stacked import incident_integrals, solve_stack
 
         omegas = np.atleast_1d(np.asarray(omegas, float))
         if omegas.ndim != 1:
@@ -261,11 +280,16 @@ class SectionSolver:
             raise ValueError(f"waves must be a sequence of one entry per frequency ({omegas.size} frequencies)")
         wave_sets = [_waves_array(wv, w**2 / self.g) for wv, w in zip(waves, omegas)]
         rows = self._n_half_rows if self.symmetric else self._field_y.size
-        block = max(1, self.STACK_ELEMENTS // (rows * (self.panels.n + 1)))
+        elements = self.STACK_ELEMENTS_COMPILED if (COMPILED and not drift) else self.STACK_ELEMENTS
+        block = max(1, elements // (rows * (self.panels.n + 1)))
+        incident = incident_integrals(self, wave_sets)     # each distinct wave integrated once for all blocks
+        first = np.concatenate([[0], np.cumsum([w.shape[0] for w in wave_sets])])
         out: list[SectionResult] = []
         for start in range(0, omegas.size, block):
             sl = slice(start, start + block)
-            out.extend(solve_stack(self, omegas[sl], wave_sets[sl], drift, wave_potentials))
+            rows = slice(first[start], first[min(start + block, omegas.size)])
+            block_incident = None if incident is None else (incident[0][rows], incident[1][rows])
+            out.extend(solve_stack(self, omegas[sl], wave_sets[sl], drift, wave_potentials, block_incident))
         return out
 
     def infinite_frequency_added_mass(self) -> np.ndarray:

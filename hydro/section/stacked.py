@@ -25,9 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from hydro.compiled import COMPILED
+from hydro.section import kernels
 from hydro.section.drift_problem import DriftSectionResult, contour_node_values
-from hydro.section.green import (drift_influence_from_nodes, green_wave_at_nodes, node_offsets,
-                                 node_values_from_offsets, wave_influence_from_nodes)
+from hydro.section.green import (NodeValues, _e_minus_itheta, drift_influence_from_nodes, green_wave_at_nodes,
+                                 node_offsets, node_values_from_offsets, wave_influence_from_nodes)
 
 __all__ = ["solve_stack"]
 
@@ -100,23 +102,43 @@ class _Symmetric:
 
 class _StackedLeastSquares:
     """QR factorisations of the collocation systems of every frequency of a block (one per parity for a
-    symmetric section), A = D + 1/2 on the body rows; solve returns R^-1 Q^H b (least squares)."""
+    symmetric section), A = D + 1/2 on the body rows; solve returns R^-1 Q^H b (least squares).
 
-    def __init__(self, D_op: tuple, n_body: int):
+    with_pinv: keep R^-1 Q^H itself (``pinv``, the drift problem's left factors need it). Without it, and with the
+    compiled kernels, only LAPACK's compact factorisation is kept (numpy's qr mode 'raw': no explicit Q) and each
+    solve applies the reflectors and the back substitution to its right-hand sides
+    (``kernels.least_squares_from_raw_qr``), a third of the work for a few right-hand sides."""
+
+    def __init__(self, D_op: tuple, n_body: int, with_pinv: bool = True, stacked: np.ndarray | None = None):
+        """stacked: the parts of D_op one after the other in one (n_parts * n_freq, rows, cols) array, when the
+        caller has them so (it becomes A, modified in place)."""
         diag = np.arange(n_body)
         self.n_body = n_body
         nf = D_op[0].shape[0]
-        A = np.concatenate(D_op, axis=0)  # the parities one after the other: one factorisation call for all
+        self.n_freq = nf
+        # the parities one after the other: one factorisation call for all
+        A = np.concatenate(D_op, axis=0) if stacked is None else stacked
         A[:, diag, diag] += 0.5
+        self.A = [A[k * nf:(k + 1) * nf] for k in range(len(D_op))]
+        self.pinv = None
+        if not with_pinv and COMPILED:
+            self._raw = np.linalg.qr(A, mode="raw")
+            return
         Q, R = np.linalg.qr(A, mode="reduced")
         # R is upper triangular: LU with partial pivoting leaves it as it is (no row exchanges, unit L), so this is
         # the back substitution R X = Q^H, done once for every right-hand side to come
         pinv = np.linalg.solve(R, np.swapaxes(Q.conj(), 1, 2))
-        self.A = [A[k * nf:(k + 1) * nf] for k in range(len(D_op))]
         self.pinv = [pinv[k * nf:(k + 1) * nf] for k in range(len(D_op))]
 
     def solve(self, rhs: list) -> list:
-        return [P @ b for P, b in zip(self.pinv, rhs)]
+        if self.pinv is not None:
+            return [P @ b for P, b in zip(self.pinv, rhs)]
+        h, tau = self._raw
+        b = np.ascontiguousarray(np.concatenate(rhs, axis=0))
+        x = np.empty((b.shape[0], h.shape[1], b.shape[2]), complex)
+        kernels.least_squares_from_raw_qr(h, tau, b, x)
+        nf = self.n_freq
+        return [x[k * nf:(k + 1) * nf] for k in range(len(rhs))]
 
     def body_residual(self, phi: list, rhs: list) -> np.ndarray:
         """Per frequency: the relative residual of the body equations (the largest over the parities), as
@@ -160,13 +182,34 @@ def _geometry(solver) -> dict:
             waterline_extrapolation=(L[0] / (L[0] + L[1]), L[-1] / (L[-1] + L[-2])),
             dy_functionals=(-(NL * nz) @ ds_matrix, NL * ny),
         )
+        if COMPILED:  # the node offsets' frequency-independent factors and the panel data of the compiled kernels
+            solver._stack_geometry["kernel_geometry"] = (
+                *kernels.offsets_geometry(offsets), np.ascontiguousarray(solver._field_y[:rows]),
+                np.ascontiguousarray(solver._field_z[:rows]), np.ascontiguousarray(solver.panels.y),
+                np.ascontiguousarray(solver.panels.z))
+            solver._stack_geometry["e_minus_itheta"] = np.ascontiguousarray(_e_minus_itheta(solver.panels))
     return solver._stack_geometry
 
 
-def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_potentials: bool = True) -> list:
+def incident_integrals(solver, wave_sets: list):
+    """``_incident`` of the waves of wave_sets (checked (n_waves, 2) arrays of (nu, nu0)), all of them one after
+    the other: (int phi_I ds (n_all, n_panels), int phi_I n_j ds (n_all, 3)), or None without waves. The incident
+    wave's integrals depend on (nu, nu0) only, not on the frequency the wave is solved at; a table asks for the same
+    wave at the four grid frequencies of its interpolation stencil, so each distinct wave is integrated once."""
+    if not any(w.shape[0] for w in wave_sets):
+        return None
+    distinct, where = np.unique(np.concatenate(wave_sets), axis=0, return_inverse=True)
+    phi_panel, fk = _incident(solver, _geometry(solver), distinct)
+    where = where.reshape(-1)
+    return phi_panel[where], fk[where]
+
+
+def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_potentials: bool = True,
+                incident=None) -> list:
     """SectionResults of ``solver`` at the frequencies ``omegas`` (checked), wave_sets: one checked (n_waves, 2)
     array of (nu, nu0) per frequency. wave_potentials=False leaves the O(tau) potentials of the scattering problems
-    out of the drift results (their potential_tau0/1 then have the 3 radiation columns only)."""
+    out of the drift results (their potential_tau0/1 then have the 3 radiation columns only). incident: the rows of
+    ``incident_integrals`` for these wave sets, if the caller has them (else they are computed here)."""
     from hydro.section.solver import SectionResult
 
     geo = _geometry(solver)
@@ -193,7 +236,7 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
     nu0 = flat[:, 1][:, None, None]
     # the incident wave's panel integrals int phi_I ds (n_total, n_panels) and Froude-Krylov integrals
     # int phi_I n_j ds (n_total, 3)
-    phi_i_panel, fk_flat = _incident(solver, geo, flat)
+    phi_i_panel, fk_flat = _incident(solver, geo, flat) if incident is None else incident
     # dphi_I/dn = (-nu n_z + i nu0 n_y) phi_I, n constant on a panel: int dphi_I/dn ds = (...) int phi_I ds
     dn_flat = phi_i_panel * (-flat[:, 0][:, None] * solver._nz + 1j * flat[:, 1][:, None] * solver._ny)
     dn_panel = np.zeros((nf, n_waves, n), complex)
@@ -202,10 +245,8 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
     vn = np.concatenate([np.broadcast_to(solver.normals, (nf, n, 3)), -np.swapaxes(dn_panel / solver._L, 1, 2)],
                         axis=2)
 
-    nv = node_values_from_offsets(geo["offsets"], Kc)
-    Gw, Dw = wave_influence_from_nodes(nv, panels)
-    G_op = ops.pair(geo["G_rank"] + Gw)
-    lsq = _StackedLeastSquares(ops.pair(geo["D_rank"] + Dw), geo["n_body"])
+    G_op, D_op, D_stacked, nv = _influence(geo, panels, K, drift)
+    lsq = _StackedLeastSquares(D_op, geo["n_body"], with_pinv=drift, stacked=D_stacked)
     vn_p = ops.split(vn)
     rhs = ops.apply(G_op, vn_p)
     phi_p = lsq.solve(rhs)
@@ -237,6 +278,47 @@ def solve_stack(solver, omegas: np.ndarray, wave_sets: list, drift: bool, wave_p
             residual=float(body_res[f]),
         ))
     return out
+
+
+def kernel_node_values(geo, K: np.ndarray) -> NodeValues:
+    """NodeValues of the stack at the wave numbers K (n_freq,) by ``kernels.node_values_stack`` (compiled kernels;
+    ``SectionSolver._node_values`` uses it too, so that the one-frequency solver sees the same node values)."""
+    K = np.ascontiguousarray(K, dtype=float)
+    Kc = K[:, None, None]
+    shape = (K.size,) + geo["offsets"].shape
+    S, logZ, emZ = (np.empty(shape, complex) for _ in range(3))
+    kernels.node_values_stack(K, *geo["kernel_geometry"], *kernels.table_arrays(), S, logZ, emZ)
+    return NodeValues(Kc, Kc * geo["offsets"], S, logZ, emZ)
+
+
+def _influence(geo, panels, K: np.ndarray, node_values: bool):
+    """The influence matrices G = G_rank + G_wave, D = D_rank + D_wave at the wave numbers K as the operator pairs
+    of ``geo["ops"]`` (tuples of (n_freq, rows, cols) arrays), D's parts also one after the other in one array
+    (n_parts * n_freq, rows, cols) or None, and the node values (NodeValues of the stack) when node_values is true
+    (the drift problem), else None.
+
+    Compiled: without the node values ``kernels.wave_influence_stack`` (node by node, nothing stored but the paired
+    matrices); with them ``kernels.node_values_stack`` and ``kernels.influence_from_node_values``. Interpreted: the
+    numpy functions of hydro.section.green. The O(tau) kernels divide differences of node values by K^2
+    (``drift_influence_from_nodes``), where last-digit differences between two ways of evaluating them grow to
+    ~1e-11 of G*_1 at the lowest frequencies: the one-frequency solver (``SectionSolver._node_values``,
+    ``_factorize``, ``drift_problem.solve_drift``) evaluates node values and matrices the same way as this
+    function, compiled or interpreted."""
+    ops = geo["ops"]
+    if not COMPILED:
+        nv = node_values_from_offsets(geo["offsets"], K[:, None, None])
+        Gw, Dw = wave_influence_from_nodes(nv, panels)
+        return ops.pair(geo["G_rank"] + Gw), ops.pair(geo["D_rank"] + Dw), None, (nv if node_values else None)
+    if node_values:
+        nv = kernel_node_values(geo, K)
+        G, D = kernels.influence_matrices(nv, geo["e_minus_itheta"], geo["G_rank"], geo["D_rank"], ops.n_parts == 2)
+        return tuple(G), tuple(D), D.reshape((-1,) + D.shape[2:]), nv
+    rows, n = geo["G_rank"].shape
+    shape = (2, K.size, rows, n // 2) if ops.n_parts == 2 else (1, K.size, rows, n)
+    G, D = np.empty(shape, complex), np.empty(shape, complex)
+    kernels.wave_influence_stack(K, *geo["kernel_geometry"], geo["e_minus_itheta"], geo["G_rank"], geo["D_rank"],
+                                 *kernels.table_arrays(), G, D)
+    return tuple(G), tuple(D), D.reshape((-1,) + shape[2:]), None
 
 
 def _incident(solver, geo, waves: np.ndarray):
@@ -280,6 +362,13 @@ def _far_field(solver, Kc: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """``SectionSolver._far_field`` of the radiation potentials phi (n_freq, n_panels, 3) (normal velocities: the
     generalised normals): (n_freq, 2, 3)."""
     out = np.zeros((phi.shape[0], 2, phi.shape[2]), complex)
+    if COMPILED:
+        K = np.ascontiguousarray(Kc[:, 0, 0])
+        Ei, dEi = (np.empty((K.size, 2, solver.panels.n), complex) for _ in range(2))
+        kernels.far_field_integrals(K, solver._gy, solver._gz, solver._gw, solver._ny, solver._nz, Ei, dEi)
+        for s in range(2):
+            out[:, s] = 1j * (Ei[:, s] @ solver.normals - np.einsum("fpj,fp->fj", phi, dEi[:, s]))
+        return out
     for s, sign in enumerate((+1.0, -1.0)):
         E = np.exp(-Kc * (solver._gz - 1j * sign * solver._gy))
         dE = E * (-Kc * solver._nz[:, None] + 1j * sign * Kc * solver._ny[:, None])
@@ -300,7 +389,11 @@ def _drift(solver, geo, nv, lsq, omegas, phi1, phi1_p, vn1, vn1_p, waves, counts
     panels = solver.panels
     rho, g = solver.rho, solver.g
     n = panels.n
-    Gs0, Ds0, Gs1, Ds1 = (ops.pair(M) for M in drift_influence_from_nodes(nv, panels))
+    if COMPILED:
+        Gs0, Ds0, Gs1, Ds1 = (tuple(M) for M in kernels.drift_influence_matrices(nv, geo["e_minus_itheta"],
+                                                                                 ops.n_parts == 2))
+    else:
+        Gs0, Ds0, Gs1, Ds1 = (ops.pair(M) for M in drift_influence_from_nodes(nv, panels))
     # waterline terms -2i [phi1(Q_p) G(P; Q_p) - phi1(Q_s) G(P; Q_s)], per parity a sum of outer products
     # (row vector) x (column values); phi1 at the waterline nodes extrapolated as contour_node_values does
     e0, e1 = geo["waterline_extrapolation"]
