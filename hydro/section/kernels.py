@@ -164,6 +164,22 @@ def exp1_scaled_point(ur, ui, r, log_r, arg, eu, u0, coef, c_small, gl_x, gl_w, 
     return acc
 
 
+@kernel(inline=True)
+def _node_S(k, log_k, q, absq, logabs, arg_u, eu, u0, coef, c_small, gl_x, gl_w, index):
+    """S of one (field row, panel node) pair at the wave number k (``green.node_values_from_offsets``): Z = k q,
+    E(u) at u = -Z (``exp1_scaled_point``, given |u| = k |q|, ln|u| = ln k + ln|q|, arg u and e^{-Z} = eu) plus
+    the residue term -+ i pi e^{-Z} of the side of the cut (upper: Im u >= 0, a signed zero counted as +0)."""
+    ui = -(k * q.imag)
+    upper = ui >= 0.0
+    if ui == 0.0:
+        ui = 0.0
+    E = exp1_scaled_point(-(k * q.real), ui, k * absq, log_k + logabs, arg_u, eu, u0, coef, c_small, gl_x, gl_w,
+                          index)
+    if upper:
+        return E + complex(-_PI * eu.imag, _PI * eu.real)
+    return E + complex(_PI * eu.imag, -_PI * eu.real)
+
+
 @kernel
 def node_values_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y, node_z,
                       u0, coef, c_small, gl_x, gl_w, index, S, logZ, emZ):
@@ -182,18 +198,8 @@ def node_values_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y, no
             row = cmath.exp(complex(-k * row_z[i], k * row_y[i]))
             for j in range(n_nodes):
                 eu = row * col[j]
-                zr = k * q[i, j].real
-                zi = k * q[i, j].imag
-                ui = -zi
-                upper = ui >= 0.0
-                if ui == 0.0:
-                    ui = 0.0
-                E = exp1_scaled_point(-zr, ui, k * absq[i, j], log_k + logabs[i, j], arg_u[i, j], eu,
-                                      u0, coef, c_small, gl_x, gl_w, index)
-                if upper:
-                    S[f, i, j] = E + complex(-_PI * eu.imag, _PI * eu.real)
-                else:
-                    S[f, i, j] = E + complex(_PI * eu.imag, -_PI * eu.real)
+                S[f, i, j] = _node_S(k, log_k, q[i, j], absq[i, j], logabs[i, j], arg_u[i, j], eu,
+                                     u0, coef, c_small, gl_x, gl_w, index)
                 logZ[f, i, j] = complex(log_k + logabs[i, j], arg_q[i, j])
                 emZ[f, i, j] = eu
 
@@ -231,20 +237,10 @@ def wave_influence_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y,
             e_prev = complex(0.0, 0.0)
             for j in range(n_nodes):
                 eu = row * col[j]
-                zr = k * q[i, j].real
-                zi = k * q[i, j].imag
-                ui = -zi
-                upper = ui >= 0.0
-                if ui == 0.0:
-                    ui = 0.0
-                E = exp1_scaled_point(-zr, ui, k * absq[i, j], log_k + logabs[i, j], arg_u[i, j], eu,
-                                      u0, coef, c_small, gl_x, gl_w, index)
-                if upper:
-                    s_re = E.real - _PI * eu.imag
-                    s_im = E.imag + _PI * eu.real
-                else:
-                    s_re = E.real + _PI * eu.imag
-                    s_im = E.imag - _PI * eu.real
+                Sv = _node_S(k, log_k, q[i, j], absq[i, j], logabs[i, j], arg_u[i, j], eu,
+                             u0, coef, c_small, gl_x, gl_w, index)
+                s_re = Sv.real
+                s_im = Sv.imag
                 h_re = (s_re + (log_k + logabs[i, j])) / _PI
                 h_im = (s_im + arg_q[i, j]) / _PI
                 if j > 0:
