@@ -38,7 +38,7 @@ from hydro.manoeuvring.model import drift_angle_of, son_nomoto_rk4
 from hydro.drift import Drift
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
-from hydro.timedomain.model import InputError, ShipMotionModel, check_angle, check_finite
+from hydro.timedomain.model import InputError, check_angle, check_finite
 from hydro.timedomain.simulation import ShipSimulation, load_model_data_all
 from hydro.timedomain.stack import _CALM, ModelStack, _linear_step, _wave_forces
 
