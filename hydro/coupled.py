@@ -38,7 +38,7 @@ from hydro.manoeuvring.model import drift_angle_of, son_nomoto_rk4
 from hydro.drift import Drift
 from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
-from hydro.timedomain.model import InputError, check_angle, check_finite
+from hydro.timedomain.model import InputError, check_angle, check_finite, course_velocity
 from hydro.timedomain.simulation import ShipSimulation, load_model_data_all
 from hydro.timedomain.stack import _CALM, ModelStack, _linear_step, _wave_forces
 
@@ -139,8 +139,7 @@ def _steered_step(x, c0, c1, kman, h, speeds, lim_deg, v0_discretised, v0_tolera
         return 3, -1, phase0, empty
     U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped = _course(x, speeds, lim_deg)
     V0 = -U * (b * (math.pi / 180.0))                          # Drift(b).lateral_velocity(U)
-    vn = U * math.cos(psi) - V0 * math.sin(psi)                # ShipMotionModel._course_velocity
-    ve = U * math.sin(psi) + V0 * math.cos(psi)
+    vn, ve = course_velocity(U, V0, psi)
     out[33], out[34], out[35], out[36], out[37], out[38] = U, beta0_deg, b, psi, k, f
     out[39], out[40], out[41], out[42] = 1.0 if speed_clamped else 0.0, 1.0 if drift_clamped else 0.0, vn, ve
     for j in range(v0_discretised.shape[0]):

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hydro.compiled import interpreted, kernel
 from hydro.drift import Drift, DriftRangeError, encounter_frequency
 from hydro.limits import check_advance_steps
 from hydro.timedomain.memory import build_memory, hold_discretisation
@@ -69,6 +70,16 @@ def check_angle(name: str, value, unit: str = "deg") -> float:
         raise InputError(f"{name} = {v:g} {unit} is beyond +-{limit:g} {unit} ({MAX_ANGLE_TURNS} turns; angles are "
                          f"not wrapped, so a larger one has lost its precision)")
     return v
+
+
+@kernel
+def course_velocity(U, V0, psi):
+    """(v_N, v_E) [m/s] of the mean course in the earth frame: the speed U along the heading psi and the lateral
+    velocity V0 = -U beta0 along the body y axis (starboard)."""
+    return U * math.cos(psi) - V0 * math.sin(psi), U * math.sin(psi) + V0 * math.cos(psi)
+
+
+_course_velocity = interpreted(course_velocity)     # on Python floats (quicker than a compiled call from Python)
 
 
 def foh_discretisation(Ac: np.ndarray, Bc: np.ndarray, dt: float):
@@ -426,9 +437,7 @@ class ShipMotionModel:
 
     # ------------------------------------------------------------------ stepping
     def _course_velocity(self):
-        U, V0 = self.course_speed, self.V0
-        ps = self.heading
-        return U * math.cos(ps) - V0 * math.sin(ps), U * math.sin(ps) + V0 * math.cos(ps)
+        return _course_velocity(self.course_speed, self.V0, self.heading)
 
     def _excitation_force(self) -> np.ndarray:
         if self._components is None:
