@@ -316,8 +316,9 @@ class SteeredShipSimulation:
 
     @property
     def wave_models(self) -> list[ShipSimulation]:
-        """The seakeeping model of every table speed (hydro.timedomain.simulation.ShipSimulation), up to date (the
-        state of the steps taken together is written to them first: ModelStack.sync)."""
+        """The seakeeping model of every table speed (hydro.timedomain.simulation.ShipSimulation), up to date when
+        taken (the state of the steps taken together is written to them first: ModelStack.sync); after further
+        steps, take them again (between its own steps the stack, not the models, holds their state)."""
         self._stack.sync()
         self._fade_free = None        # whoever takes them may change their sea state
         return self._wave_models
