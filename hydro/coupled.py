@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hydro.compiled import COMPILED, kernel
+from hydro.compiled import COMPILED, interpreted, kernel
 from hydro.limits import check_advance_steps
 from hydro.manoeuvring import ManoeuvringModel, load_coefficients, loading_from_ship, seakeeping_inputs
 from hydro.manoeuvring.model import drift_angle_of, son_nomoto_rk4
@@ -84,17 +84,15 @@ def speed_weights(speeds, U: float) -> tuple[np.ndarray, bool]:
 
 
 @kernel
-def _course(x, speeds, lim_deg):
-    """The mean course the seakeeping models get from the manoeuvring state x (10 floats, finite, u > 0): the speed
-    U = u, the paper's drift angle beta0 = -v/u [deg] (hydro.manoeuvring.drift_angle_beta0 at the origin), the
-    drift b [deg] the coefficients use (beta0 clamped to +-lim_deg), the heading psi = x[5], the speed interval
-    (k, f) of _speed_interval and the two clamp flags. Returns (U, beta0_deg, b, psi, k, f, speed_clamped,
-    drift_clamped)."""
-    U = x[0]
-    beta0_deg = drift_angle_of(U, x[1], x[2], 0.0) * (180.0 / math.pi)      # math.degrees
+def _course(U, beta0, psi, speeds, lim_deg):
+    """The mean course the seakeeping models get from a manoeuvring state's speed U = u, drift angle beta0 [rad]
+    (the paper's sign, hydro.manoeuvring.drift_angle_beta0) and heading psi: beta0 [deg], the drift b [deg] the
+    coefficients use (beta0 clamped to +-lim_deg), the speed interval (k, f) of _speed_interval and the two clamp
+    flags. Returns (U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped)."""
+    beta0_deg = beta0 * (180.0 / math.pi)      # math.degrees
     k, f, speed_clamped = _speed_interval(speeds, U)
     b = max(-lim_deg, min(lim_deg, beta0_deg))
-    return U, beta0_deg, b, x[5], k, f, speed_clamped, abs(beta0_deg) > lim_deg
+    return U, beta0_deg, b, psi, k, f, speed_clamped, abs(beta0_deg) > lim_deg
 
 
 @kernel
@@ -112,6 +110,8 @@ def _pose(x, s):
 _values = (lambda a: a) if COMPILED else (lambda a: a.tolist())
 
 _POSE_NAMES = ("north", "east", "down", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
+_pose_of_values = interpreted(_pose)       # outputs(): on Python floats (quicker than a compiled call from Python)
+
 #: the layout of _steered_step's output vector
 _X, _S, _POSE, _ETA, _CRS, _BETA = slice(0, 10), slice(10, 20), slice(20, 32), 32, slice(33, 43), 43
 
@@ -137,7 +137,8 @@ def _steered_step(x, c0, c1, kman, h, speeds, lim_deg, v0_discretised, v0_tolera
             return 3, -1, phase0, empty
     if not (x[0] > 0.0 and x[9] > 0.0):
         return 3, -1, phase0, empty
-    U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped = _course(x, speeds, lim_deg)
+    U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped = _course(x[0], drift_angle_of(x[0], x[1], x[2], 0.0),
+                                                                       x[5], speeds, lim_deg)
     V0 = -U * (b * (math.pi / 180.0))                          # Drift(b).lateral_velocity(U)
     vn, ve = course_velocity(U, V0, psi)
     out[33], out[34], out[35], out[36], out[37], out[38] = U, beta0_deg, b, psi, k, f
@@ -214,8 +215,7 @@ def _warm_up(kernel_constants):
     for amp in (one, fixed):
         _steered_step(x, 0.0, 60.0, kernel_constants, 0.05, speeds, 10.0, v0, 0.05, 9.81, W, X, one, fixed, one,
                       one, amp, one, np.full(1, 0.5), np.zeros((8, 10)), np.empty(8), out)
-    _course(x, speeds, 10.0)
-    _pose(x, np.zeros(10))
+    _course(7.0, 0.01, 0.0, speeds, 10.0)
     _speed_interval(speeds, 7.0)
 
 
@@ -259,6 +259,7 @@ class SteeredShipSimulation:
         self.course_log = None  # a list to record the mean course given to the seakeeping models (tests)
         self._course_cache = self._last_drift = None
         self._kman = self.manoeuvring.kernel_constants
+        self._speed_values = _values(self.speeds)
         self._fade_free = None      # no cross-fade of the sea state running (None: to be found out)
         self._fuse = COMPILED       # whole steps by _steered_step (False: the parts one by one, as interpreted)
         self._out = np.empty(44)
@@ -401,9 +402,9 @@ class SteeredShipSimulation:
     def _apply_course(self):
         """The mean course of the manoeuvring state (_course) to every seakeeping model (clamped for the
         coefficients)."""
-        self._course_inputs()                          # a state that has no course is refused here, naming it
-        U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped = _course(_values(self.state),
-                                                                           _values(self.speeds), self._max_drift_deg)
+        sk = self._course_inputs()                     # a state that has no course is refused here, naming it
+        U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped = _course(sk.U, sk.beta0, sk.psi,
+                                                                           self._speed_values, self._max_drift_deg)
         self._course_warnings(U, beta0_deg, speed_clamped, drift_clamped)
         if not U > 0:
             raise InputError(f"t = {self.t:.2f} s: speed {U!r} m/s: the seakeeping model needs a forward speed > 0")
@@ -602,12 +603,12 @@ class SteeredShipSimulation:
         s = self._stack.blend(self.weights)       # wave-frequency (q, qd)
         eta = self._stack.wave_elevation()
         sk = self._course_inputs()
-        north, east, down, roll, pitch, yaw, u, v, w, p, q, r = _pose(_values(x), _values(s))
+        xs = x.tolist()
+        north, east, down, roll, pitch, yaw, u, v, w, p, q, r = _pose_of_values(xs, s.tolist())
         return SteeredOutputs(
-            t=self.t, north=float(north), east=float(east), down=float(down), roll=float(roll), pitch=float(pitch),
-            yaw=float(yaw), u=float(u), v=float(v), w=float(w), p=float(p), q=float(q), r=float(r),
-            wave_elevation=float(eta), rudder_angle=float(x[8]), shaft_rpm=float(x[9]), speed=sk.U,
-            drift_angle=sk.beta0, motions=s[0:5], manoeuvring_state=x.copy())
+            t=self.t, north=north, east=east, down=down, roll=roll, pitch=pitch, yaw=yaw, u=u, v=v, w=w, p=p, q=q, r=r,
+            wave_elevation=float(eta), rudder_angle=xs[8], shaft_rpm=xs[9], speed=sk.U, drift_angle=sk.beta0,
+            motions=s[0:5], manoeuvring_state=x.copy())
 
     def imu(self, outputs: SteeredOutputs | None = None):
         """The inertial sensor's outputs now (hydro.timedomain.simulation.ImuOutputs; REP 103 frames): orientation

@@ -65,9 +65,9 @@ def son_nomoto_rates(s, c0, c1, k):
     (c0 = rudder command [rad], c1 = shaft-speed command [rpm]); k: ManoeuvringModel.kernel_constants."""
     (L, rudder_max, T_delta, rudder_rate_max, n_max, n_low, Tm_coef, Tm_low, ga, cRr, cRrrr, cRrrv, xp, wp, tau,
      cpv, cpr, D, KT0, KT1, epsilon, race, fn_coef, thrust_coef, Xuu, t_ded, Xvr, Xvv, Xrr, Xphiphi, cRX, mmy,
-     mmx, ah1, zR, mx_lx, w_gm, n_arm) = k[0:38]
-    a11, a12, a13, a21, a22, a23, a31, a32, a33 = k[38:47]      # the inverse mass matrix of (v', p', r')
-    m11 = k[47]
+     mmx, ah1, zR, mx_lx, w_gm, n_arm,
+     a11, a12, a13, a21, a22, a23, a31, a32, a33,               # the inverse mass matrix of (v', p', r')
+     m11) = k[0:48]
     pY, pK, pN = k[48:60], k[60:72], k[72:84]
     u_d, v_d, r_d, _, _, psi, p_d, phi, delta, n_rpm = s
     U2 = u_d * u_d + v_d * v_d
