@@ -620,7 +620,7 @@ class SteeredShipSimulation:
 
         o = self.outputs() if outputs is None else outputs
         x = self.state
-        d = self.manoeuvring.derivatives(x, self.command)
+        d = self.manoeuvring.derivatives(x, self._cmd)
         u, v, psi = x[0], x[1], x[5]
         psi_dot = d[5]
         c, s_ = math.cos(psi), math.sin(psi)

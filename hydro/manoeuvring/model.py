@@ -276,11 +276,16 @@ class ManoeuvringModel:
     def derivatives(self, state, command) -> np.ndarray:
         """dx/dt (SI units, n-dot in rpm/s) at state(s) (..., 10) under command(s) (..., 2); broadcast over the
         leading axes. ValueError for a non-finite or out-of-domain state or command."""
+        k = self.kernel_constants
+        try:
+            one = np.ndim(state) == 1 and np.ndim(command) == 1
+        except ValueError:                                     # ragged: check_state names it
+            one = False
+        if one:                                                # one state: the checks of step() on Python floats
+            xs, cs = self._step_inputs(state, command)
+            return np.array(son_nomoto_rates(xs, cs[0], cs[1], k))
         x = self.check_state(state)
         c = self.check_command(command)
-        k = self.kernel_constants
-        if x.ndim == 1 and c.ndim == 1:
-            return np.array(son_nomoto_rates(tuple(x.tolist()), float(c[0]), float(c[1]), k))
         shape = np.broadcast_shapes(x.shape[:-1], c.shape[:-1])
         xs = np.broadcast_to(x, shape + (10,)).reshape(-1, 10).tolist()
         cs = np.broadcast_to(c, shape + (2,)).reshape(-1, 2).tolist()
