@@ -236,7 +236,6 @@ class SteeredShipSimulation:
             raise InputError("the table's speeds must increase with the Froude number index")
         if len(memories) != self.speeds.size:
             raise InputError(f"{len(memories)} memory fits for {self.speeds.size} table speeds")
-        self._speed_list = self.speeds.tolist()
         self.manoeuvring = ManoeuvringModel(coefficients)
         self.manoeuvring.check_dt(self.dt)
         heading = check_angle("heading_deg", heading_deg)
@@ -512,8 +511,7 @@ class SteeredShipSimulation:
             raise RuntimeError("the steered step could not be taken")
         values = out.tolist()
         U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped, vn, ve = values[_CRS]
-        if speed_clamped != self._excursion["speed"] or drift_clamped != self._excursion["drift"]:
-            self._course_warnings(U, beta0_deg, speed_clamped, drift_clamped)
+        self._course_warnings(U, beta0_deg, speed_clamped, drift_clamped)
         if self.course_log is not None:
             self.course_log.append((self.t, U, b, math.degrees(psi)))
         eta = values[_ETA]

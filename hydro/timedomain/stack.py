@@ -135,7 +135,7 @@ class ModelStack:
             raise ValueError("the models of a stack must have the same time step")
         self.models = list(models)
         self.dt = dt
-        self._system_key = self._sea_key = self._cells = self._S = self._elevation = self._phase = None
+        self._system_key = self._cells = self._S = self._elevation = self._phase = None
         self._dt_phis = self._sea_refs = self._live = None
 
     @staticmethod
@@ -205,18 +205,15 @@ class ModelStack:
         if refs is not None and all(m._components is c and getattr(m, "_exc", None) is e
                                     for m, (c, e) in zip(ms, refs)):
             return self._FF                    # the same sea state as before
-        key = tuple(id(m._components) for m in ms) + tuple(id(getattr(m, "_exc", None)) for m in ms)
-        if self._sea_key != key:
-            if any(m._components is None for m in ms):
-                self._FF = None
-            else:
-                self._FF = np.stack([m._exc.FF for m in ms], axis=2)
-                self._exc = ms[0]._exc                  # its chi cells (the grid is the table's, the same for all)
-                self._dg = np.diff(self._exc.chi_grid)
-                self._k_cos, self._k_sin = ms[0]._k_cos, ms[0]._k_sin
-            self._sea_key = key
-            self._sea_refs = [(m._components, getattr(m, "_exc", None)) for m in ms]
-            self._cells = None
+        if any(m._components is None for m in ms):
+            self._FF = None
+        else:
+            self._FF = np.stack([m._exc.FF for m in ms], axis=2)
+            self._exc = ms[0]._exc                  # its chi cells (the grid is the table's, the same for all)
+            self._dg = np.diff(self._exc.chi_grid)
+            self._k_cos, self._k_sin = ms[0]._k_cos, ms[0]._k_sin
+        self._sea_refs = [(m._components, getattr(m, "_exc", None)) for m in ms]   # (held: a new sea is new objects)
+        self._cells = None
         return self._FF
 
     # ------------------------------------------------------------------ stepping
@@ -275,12 +272,12 @@ class ModelStack:
             X, phase = live.X, live.phase
             sea = live.sea
             if sea is not None and (sea[0] is self._cells) and t_new >= sea[1]:   # constant gains: the same arrays
-                return self._W, X, self._v0, sea[2], (phase,) + sea[3]
+                return self._W, X, self._v0, self.models[0].g, (phase,) + sea[2]
         m0 = self.models[0]
         wave = self._wave(t_new, phase, m0.heading)
         if live is not None and phase is not None:
             steady = -math.inf if m0._sea is None else m0._sea.steady_after
-            live.sea = (self._cells, steady, m0.g, wave[1:]) if t_new >= steady else None
+            live.sea = (self._cells, steady, wave[1:]) if t_new >= steady else None
         return self._W, X, self._v0, m0.g, wave
 
     def _wave(self, t_new: float, phase, heading: float):
