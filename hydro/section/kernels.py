@@ -180,6 +180,15 @@ def _node_S(k, log_k, q, absq, logabs, arg_u, eu, u0, coef, c_small, gl_x, gl_w,
     return E + complex(_PI * eu.imag, -_PI * eu.real)
 
 
+@kernel(inline=True)
+def _node_factors(k, node_z, node_y, col):
+    """The panel nodes' factor of e^{-Z} = e^{-k(z - jy)} e^{-k(zeta + j eta)} at the wave number k into col (the
+    field row's factor is the other one); returns ln k."""
+    for j in range(col.shape[0]):
+        col[j] = cmath.exp(complex(-k * node_z[j], -k * node_y[j]))
+    return math.log(k)
+
+
 @kernel
 def node_values_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y, node_z,
                       u0, coef, c_small, gl_x, gl_w, index, S, logZ, emZ):
@@ -191,9 +200,7 @@ def node_values_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y, no
     col = np.empty(n_nodes, dtype=np.complex128)
     for f in range(nf):
         k = K[f]
-        log_k = math.log(k)
-        for j in range(n_nodes):
-            col[j] = cmath.exp(complex(-k * node_z[j], -k * node_y[j]))
+        log_k = _node_factors(k, node_z, node_y, col)
         for i in range(n_rows):
             row = cmath.exp(complex(-k * row_z[i], k * row_y[i]))
             for j in range(n_nodes):
@@ -226,9 +233,7 @@ def wave_influence_stack(K, q, absq, logabs, arg_q, arg_u, row_y, row_z, node_y,
     d_row = np.empty(n, dtype=np.complex128)
     for f in range(nf):
         k = K[f]
-        log_k = math.log(k)
-        for j in range(n_nodes):
-            col[j] = cmath.exp(complex(-k * node_z[j], -k * node_y[j]))
+        log_k = _node_factors(k, node_z, node_y, col)
         for i in range(n_rows):
             row = cmath.exp(complex(-k * row_z[i], k * row_y[i]))
             s_prev_im = 0.0
