@@ -118,25 +118,25 @@ _X, _S, _POSE, _ETA, _CRS, _BETA = slice(0, 10), slice(10, 20), slice(20, 32), 3
 
 @kernel
 def _steered_step(x, c0, c1, kman, h, speeds, lim_deg, v0_discretised, v0_tolerance, g, W, X,
-                  phase0, omega, k_cos, k_sin, amp, slope, offset, R, coef, out):
+                  phase0, omega, k_cos, k_sin, amp, slope, offset, RT, coef, out, Xn, phase):
     """One step of h of the steered ship (SteeredShipSimulation._apply_course, _step_manoeuvring and
     ModelStack.step in one call): the course of the state x (_course), the manoeuvring model's RK4 step
     (son_nomoto_rk4, command (c0, c1) held), the exciting forces of every table speed (_wave_forces; calm water when
     phase0 is empty) and their linear steps (_linear_step on W and X, ModelStack._system and _load_states), the
     speed-weighted wave-frequency motion and the pose (_pose) of the new state.
 
-    Returns (code, j, phases, Xn): code 0 done, Xn (K, n + 10) the next step's X (the new states and forces in
-    [:, :n + 5]), out holding the new state [_X], the blended (q, qd) [_S], the pose
+    Returns (code, j): code 0 done, Xn (K, n + 10) holding the next step's X (the new states and forces in
+    [:, :n + 5]), `phase` the new phases (in waves), out the new state [_X], the blended (q, qd) [_S], the pose
     [_POSE], the wave elevation [_ETA], the step's course [_CRS] (U, beta0_deg, b, psi, k, f, the clamp flags,
-    vn, ve) and the new state's drift angle beta0 [rad] [_BETA]; nothing else is changed (X's force columns are scratch) when code is 1: the first model j whose V0 has
-    moved by more than v0_tolerance from v0_discretised[j] (to re-discretise first; out[_CRS] holds the course), 2: a
-    wave component has left its chi cell (to gather again), 3: x is not finite or not ahead (u > 0, n > 0)."""
-    empty = np.empty((0, 0))       # (a typed placeholder for Xn)
+    vn, ve) and the new state's drift angle beta0 [rad] [_BETA]; nothing but out[_CRS] is changed (X's force columns
+    and Xn are scratch) when code is 1: the first model j whose V0 has moved by more than v0_tolerance from
+    v0_discretised[j] (to re-discretise first), 2: a wave component has left its chi cell (to gather again), 3: x is
+    not finite or not ahead (u > 0, n > 0). Xn and `phase` are buffers of their own (not X, not phase0)."""
     for i in range(10):
         if not math.isfinite(x[i]):
-            return 3, -1, phase0, empty
+            return 3, -1
     if not (x[0] > 0.0 and x[9] > 0.0):
-        return 3, -1, phase0, empty
+        return 3, -1
     U, beta0_deg, b, psi, k, f, speed_clamped, drift_clamped = _course(x[0], drift_angle_of(x[0], x[1], x[2], 0.0),
                                                                        x[5], speeds, lim_deg)
     V0 = -U * (b * (math.pi / 180.0))                          # Drift(b).lateral_velocity(U)
@@ -145,22 +145,21 @@ def _steered_step(x, c0, c1, kman, h, speeds, lim_deg, v0_discretised, v0_tolera
     out[39], out[40], out[41], out[42] = 1.0 if speed_clamped else 0.0, 1.0 if drift_clamped else 0.0, vn, ve
     for j in range(v0_discretised.shape[0]):
         if abs(V0 - v0_discretised[j]) > v0_tolerance:
-            return 1, j, phase0, empty
+            return 1, j
     K, n = W.shape[0], W.shape[1]
-    phase = phase0
     eta = 0.0
     if phase0.shape[0] > 0:
-        phase, F = _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0 / g, R, coef)
-        if F.shape[0] == 0:
-            return 2, -1, phase0, empty
-        eta = F[F.shape[0] - 1]
+        F = np.empty(5 * K + 1)
+        if not _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0 / g, RT, coef,
+                            phase, F):
+            return 2, -1
+        eta = F[5 * K]
         for m in range(K):
             X[m, n + 5:] = F[5 * m:5 * m + 5]
     else:
         X[:, n + 5:] = 0.0
     y = son_nomoto_rk4((x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9]), c0, c1, h, kman)
-    Xn = np.empty((K, n + 10))           # the next step's X: the new states and forces in [:, :n + 5]
-    S = Xn[:, :n + 5]
+    S = Xn[:, :n + 5]                    # the next step's X: the new states and forces in [:, :n + 5]
     _linear_step(W, X, S)
     for i in range(10):
         out[i] = y[i]
@@ -170,7 +169,7 @@ def _steered_step(x, c0, c1, kman, h, speeds, lim_deg, v0_discretised, v0_tolera
         out[20 + i] = p[i]
     out[32] = eta
     out[43] = drift_angle_of(y[0], y[1], y[2], 0.0)
-    return 0, -1, phase, Xn
+    return 0, -1
 
 
 @dataclass(frozen=True)
@@ -208,13 +207,14 @@ def _warm_up(kernel_constants):
         return
     x = np.array([7.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 60.0])
     speeds, v0, out = np.array([6.0, 8.0]), np.zeros(2), np.empty(44)
-    W, X = np.zeros((2, 12, 22)), np.zeros((2, 22))
-    _steered_step(x, 0.0, 60.0, kernel_constants, 0.05, speeds, 10.0, v0, 0.05, 9.81, W, X, *_CALM, out)
+    W, X, Xn = np.zeros((2, 12, 22)), np.zeros((2, 22)), np.zeros((2, 22))
+    _steered_step(x, 0.0, 60.0, kernel_constants, 0.05, speeds, 10.0, v0, 0.05, 9.81, W, X, *_CALM, out, Xn,
+                  np.empty(0))
     one, fixed = np.zeros(1), np.zeros(1)
     fixed.flags.writeable = False     # a sea state's arrays (omega; the amplitudes without a ramp) are read-only
     for amp in (one, fixed):
         _steered_step(x, 0.0, 60.0, kernel_constants, 0.05, speeds, 10.0, v0, 0.05, 9.81, W, X, one, fixed, one,
-                      one, amp, one, np.full(1, 0.5), np.zeros((8, 10)), np.empty(8), out)
+                      one, amp, one, np.full(1, 0.5), np.zeros((10, 8)), np.empty(8), out, Xn, np.empty(1))
     _course(7.0, 0.01, 0.0, speeds, 10.0)
     _speed_interval(speeds, 7.0)
 
@@ -489,13 +489,13 @@ class SteeredShipSimulation:
         inputs = st.kernel_inputs(t_next)
         if inputs is None:
             return None
-        W, X, v0, g, wave = inputs
+        W, X, v0, g, wave, Xn, phase = inputs
         out = self._out
         tol = V0_TOLERANCE
         cmd = self._cmd
         for _ in range(3):
-            code, j, phase, Xn = _steered_step(self.state, cmd[0], cmd[1], self._kman, self.dt, self.speeds,
-                                               self._max_drift_deg, v0, tol, g, W, X, *wave, out)
+            code, j = _steered_step(self.state, cmd[0], cmd[1], self._kman, self.dt, self.speeds,
+                                    self._max_drift_deg, v0, tol, g, W, X, *wave, out, Xn, phase)
             if code == 0:
                 break
             if code == 3:

@@ -77,17 +77,27 @@ def test_the_stack_kernels_equal_their_interpreted_source():
     args = dict(phase0=rng.uniform(0, 6, nc), omega=rng.uniform(0.3, 1.5, nc), k_cos=rng.uniform(-0.2, 0.2, nc),
                 k_sin=rng.uniform(-0.2, 0.2, nc), vn=6.0, ve=-1.0, h=0.05, amp=rng.uniform(0, 0.3, nc),
                 slope=np.full(nc, 0.5), offset=rng.uniform(0.1, 0.3, nc), psi=0.4, U=7.0, V0_over_g=0.02,
-                R=rng.standard_normal((8 * nc, 5 * K)), coef=np.empty(8 * nc))
-    ph_c, F_c = stack._wave_forces(**args)
-    ph_i, F_i = interpreted(stack._wave_forces)(**dict(args, coef=np.empty(8 * nc)))
+                RT=rng.standard_normal((5 * K, 8 * nc)), coef=np.empty(8 * nc))
+    ph_c, F_c, ph_i, F_i = np.empty(nc), np.empty(5 * K + 1), np.empty(nc), np.empty(5 * K + 1)
+    assert stack._wave_forces(**args, phase=ph_c, F=F_c)
+    assert interpreted(stack._wave_forces)(**dict(args, coef=np.empty(8 * nc)), phase=ph_i, F=F_i)
     assert np.allclose(ph_c, ph_i, rtol=1e-14, atol=0)
     assert np.allclose(F_c, F_i, rtol=1e-12, atol=1e-12 * np.abs(F_i).max())
-    # against the complex form it stands for: F = Re sum_k b_k (LO1 + w D1 + tau (LOt + w Dt))
-    b = args["amp"] * np.exp(1j * ph_i)
+    # against the sum it stands for: F = RT [Re, Im of b, b w, b tau, b tau w], eta = sum Re b
+    a = args
+    theta = a["phase0"] + a["h"] * (a["omega"] + a["vn"] * a["k_cos"] + a["ve"] * a["k_sin"])
+    b = a["amp"] * np.exp(1j * theta)
+    w = a["slope"] * a["psi"] + a["offset"]
+    tau = a["V0_over_g"] * (a["omega"] + a["U"] * (np.cos(a["psi"]) * a["k_cos"] + np.sin(a["psi"]) * a["k_sin"]))
+    parts = [b, b * w, b * tau, b * tau * w]
+    coef = np.concatenate([x for p in parts for x in (p.real, p.imag)])
+    assert np.allclose(ph_c, theta, rtol=1e-14, atol=0)
+    assert np.allclose(F_c[:-1], a["RT"] @ coef, rtol=1e-12, atol=1e-12 * np.abs(F_i).max())
     assert F_c[-1] == pytest.approx(np.sum(b.real), rel=1e-12)
-    # a component outside its cell: nothing computed, the phases unchanged
-    ph_x, F_x = stack._wave_forces(**dict(args, offset=np.full(nc, 0.9)))
-    assert F_x.size == 0 and np.array_equal(ph_x, args["phase0"])
+    # a component outside its cell: nothing computed, nothing written
+    ph_x, F_x = np.full(nc, 7.0), np.full(5 * K + 1, 7.0)
+    assert not stack._wave_forces(**dict(args, offset=np.full(nc, 0.9)), phase=ph_x, F=F_x)
+    assert np.all(ph_x == 7.0) and np.all(F_x == 7.0)
 
 
 _RUN = """

@@ -439,28 +439,29 @@ def test_the_steered_step_kernel_changes_nothing_when_it_cannot_step(steered):
     sim.set_waves(RegularWaveSpec(1.0, 10.0, direction_deg=270.0), ramp_s=0.0)
     sim.set_rudder(math.radians(20.0))
     sim.advance_to(60.0)                                         # turning and drifting
-    W, X, v0, g, wave = sim._stack.kernel_inputs(sim.t + sim.dt)
+    W, X, v0, g, wave, Xn0, phase0 = sim._stack.kernel_inputs(sim.t + sim.dt)
     n = W.shape[1]
+    assert Xn0 is not X and phase0 is not wave[0] and Xn0.shape == X.shape and phase0.shape == wave[0].shape
     cmd, km = sim._cmd, sim._kman
 
     def call(x=None, v0_=None, tol=math.inf, wave_=None, fn=_steered_step):
         out = np.full(44, -7.0)
-        Xc = X.copy()
+        Xc, Xn, phase = X.copy(), np.full(X.shape, -7.0), np.full(phase0.shape, -7.0)
         r = fn(sim.state if x is None else x, cmd[0], cmd[1], km, sim.dt, sim.speeds, sim._max_drift_deg,
-               v0 if v0_ is None else v0_, tol, g, W, Xc, *(wave if wave_ is None else wave_), out)
-        return r, Xc, out
+               v0 if v0_ is None else v0_, tol, g, W, Xc, *(wave if wave_ is None else wave_), out, Xn, phase)
+        return r, Xc, out, Xn, phase
 
-    (code, j, phase, Xn), Xc, out = call()
-    assert code == 0 and Xn.shape == X.shape and np.array_equal(Xc[:, :n + 5], X[:, :n + 5])
-    (code_i, _, phase_i, Xn_i), _, out_i = call(fn=interpreted(_steered_step))
+    (code, j), Xc, out, Xn, phase = call()
+    assert code == 0 and np.array_equal(Xc[:, :n + 5], X[:, :n + 5])
+    (code_i, _), _, out_i, Xn_i, phase_i = call(fn=interpreted(_steered_step))
     assert code_i == 0 and np.allclose(out, out_i, rtol=1e-12, atol=1e-12 * np.abs(out_i).max())
     assert np.allclose(Xn[:, :n + 5], Xn_i[:, :n + 5], rtol=0, atol=1e-12 * np.abs(Xn_i[:, :n + 5]).max())
-    assert np.allclose(phase, phase_i, rtol=1e-14, atol=0)
+    assert np.allclose(phase, phase_i, rtol=1e-14, atol=0) and not np.array_equal(phase, wave[0])
     bad = sim.state.copy()
     bad[0] = -1.0
     refusals = [call(x=bad), call(v0_=v0 + 1.0, tol=0.5), call(wave_=wave[:6] + (wave[6] + 5.0,) + wave[7:])]
-    for ((code, j, phase, Xn), Xc, out), expected in zip(refusals, (3, 1, 2)):
-        assert code == expected and phase is wave[0] and Xn.size == 0
+    for ((code, j), Xc, out, Xn, phase), expected in zip(refusals, (3, 1, 2)):
+        assert code == expected and np.all(phase == -7.0)
         assert np.array_equal(Xc[:, :n + 5], X[:, :n + 5]) and np.all(out[:33] == -7.0)
     assert refusals[1][0][1] == 0                                # the first model to re-discretise
 

@@ -21,6 +21,7 @@ def _same_fit(a, b):
     for name in ARRAYS:
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert [tuple(r) for r in a.report] == [tuple(r) for r in b.report]
+    assert (a.fitted_order, a.reduction_change) == (b.fitted_order, b.reduction_change)
 
 
 def test_a_kept_fit_is_the_fitted_one_and_a_damaged_file_is_refitted(small_table_path, tmp_path, monkeypatch):

@@ -32,7 +32,8 @@ import numpy as np
 from hydro.compiled import interpreted, kernel
 from hydro.drift import Drift, DriftRangeError, encounter_frequency
 from hydro.limits import check_advance_steps
-from hydro.timedomain.memory import build_memory, hold_discretisation
+from hydro.timedomain.memory import REDUCTION_RTOL, balanced_truncation, build_memory, hold_discretisation, \
+    state_space_response
 
 __all__ = ["ShipMotionModel", "ModelOutputs", "InputError", "check_finite", "check_angle", "foh_discretisation",
            "MAX_ANGLE_TURNS"]
@@ -696,31 +697,37 @@ class MemoryModel:
     Br: np.ndarray
     Cr: np.ndarray
     report: list = field(default_factory=list)
+    fitted_order: int = 0           # the fit's states before the balanced truncation (0: not reduced / not known)
+    reduction_change: float = 0.0   # the truncation's largest change of a coupling's response, of its own size
 
     @property
     def n_states(self) -> int:
         return self.Ar.shape[0]
 
     @classmethod
-    def from_tables(cls, tables, fn_index: int = 0, r2_target: float = 0.99999, max_order: int = 20):
-        """Fit the memory to the table's zero-drift A(omega), B(omega) on its encounter-frequency grid.
+    def from_tables(cls, tables, fn_index: int = 0, r2_target: float = 0.99999, max_order: int = 20,
+                    reduction_rtol: float | None = REDUCTION_RTOL):
+        """Fit the memory to the table's zero-drift A(omega), B(omega) on its encounter-frequency grid, and reduce
+        its order by balanced truncation (hydro.timedomain.memory.balanced_truncation: every coupling's response
+        kept to reduction_rtol of its own size; None: the fit as it is).
 
         Default accuracy R2 >= 0.99999 per coupling (order <= 20): the RAO of sway and yaw, whose impedance is small
         at low encounter frequency (no restoring), needs the couplings to ~0.1 %; at R2 0.9995 the sway-yaw
-        coupling's 0.6 % error put the beam-sea yaw 18 % off at lambda/L 2.6 (docs/theory/timedomain.md section 4)."""
+        coupling's 0.6 % error put the beam-sea yaw 18 % off at lambda/L 2.6 (docs/theory/timedomain.md section 4).
+        The truncation's 1e-4 is ~30 times below that fit's own error (docs/theory/radiation_memory.md, 4a)."""
         w = tables.omega_grid
         ss = build_memory(w, tables.A_grid[fn_index], tables.B_grid[fn_index], A_inf_hint=tables.A_inf[fn_index],
                           r2_target=r2_target, max_order=max_order)
-        return cls(A_inf=ss.A_inf, B_inf=ss.B_inf, C_speed=ss.C_speed, Ar=ss.Ar, Br=ss.Br, Cr=ss.Cr,
-                   report=ss.table())
+        Ar, Br, Cr, change = ss.Ar, ss.Br, ss.Cr, 0.0
+        if reduction_rtol is not None:
+            red = balanced_truncation(ss.Ar, ss.Br, ss.Cr, w, rtol=reduction_rtol)
+            Ar, Br, Cr, change = red.Ar, red.Br, red.Cr, red.max_relative_change
+        return cls(A_inf=ss.A_inf, B_inf=ss.B_inf, C_speed=ss.C_speed, Ar=Ar, Br=Br, Cr=Cr, report=ss.table(),
+                   fitted_order=ss.n_states, reduction_change=change)
 
     def impedance(self, omega):
         """-w^2 (A_inf + memory added mass) + i w (B_inf + memory damping) + C_speed of the model, (n, 5, 5): the
         radiation impedance the time-domain model actually uses (for consistency checks against the tables)."""
         w = np.atleast_1d(np.asarray(omega, float))
-        out = np.zeros((w.size, 5, 5), complex)
-        n = self.n_states
-        for k, wk in enumerate(w):
-            Kh = self.Cr @ np.linalg.solve(1j * wk * np.eye(n) - self.Ar, self.Br) if n else np.zeros((5, 5))
-            out[k] = -wk**2 * self.A_inf + 1j * wk * (self.B_inf) + 1j * wk * Kh + self.C_speed
-        return out
+        Kh = state_space_response(self.Ar, self.Br, self.Cr, w)
+        return (-w[:, None, None]**2 * self.A_inf + 1j * w[:, None, None] * (self.B_inf + Kh)) + self.C_speed

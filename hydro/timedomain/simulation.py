@@ -140,9 +140,10 @@ def _read_fit(path):
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: np.array(z[k], dtype=float) for k in _MEMORY_ARRAYS}
             report = [tuple(row) for row in json.loads(str(z["report"]))]
+            fitted_order, change = (float(v) for v in z["reduction"])
     except (OSError, EOFError, zipfile.BadZipFile, KeyError, ValueError, TypeError):
         return None
-    return MemoryModel(**arrays, report=report)
+    return MemoryModel(**arrays, report=report, fitted_order=int(fitted_order), reduction_change=change)
 
 
 def _write_fit(path, memory):
@@ -158,7 +159,8 @@ def _write_fit(path, memory):
         fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as f:
-                np.savez(f, **{k: getattr(memory, k) for k in _MEMORY_ARRAYS}, report=np.array(json.dumps(report)))
+                np.savez(f, **{k: getattr(memory, k) for k in _MEMORY_ARRAYS}, report=np.array(json.dumps(report)),
+                         reduction=np.array([memory.fitted_order, memory.reduction_change], float))
             os.replace(tmp, path)
         except BaseException:
             os.unlink(tmp)

@@ -76,19 +76,19 @@ def _linear_run(W, X, F, Q):
 
 
 @kernel
-def _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0_over_g, R, coef):
-    """The phases after a step of h and the exciting forces Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of every model
-    (ModelStack._forces): theta_k += h (omega_k + vn nu_k cos mu_k + ve nu_k sin mu_k), b_k = amp_k e^{i theta_k},
-    w_k = slope_k psi + offset_k the position in the component's chi cell, tau_k = (V0/g) omega_e0,k with
-    omega_e0,k = omega_k + U (cos psi nu_k cos mu_k + sin psi nu_k sin mu_k); the coefficient vector
-    [Re, Im of b, b w, b tau, b tau w] (8 n) in `coef` times the real matrix R (8 n, 5 K). Returns (phases, F), or
-    (phase0, an empty F) without any change when a component has left its cell (0 <= w <= 1). The wave elevation
-    at the ship's origin, sum_k Re b_k, is F's last element."""
+def _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0_over_g, RT, coef, phase, F):
+    """The phases after a step of h into `phase` and the exciting forces Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of
+    every model (ModelStack._forces) into F[:-1]: theta_k += h (omega_k + vn nu_k cos mu_k + ve nu_k sin mu_k),
+    b_k = amp_k e^{i theta_k}, w_k = slope_k psi + offset_k the position in the component's chi cell,
+    tau_k = (V0/g) omega_e0,k with omega_e0,k = omega_k + U (cos psi nu_k cos mu_k + sin psi nu_k sin mu_k); the
+    coefficient vector [Re, Im of b, b w, b tau, b tau w] (8 n) in `coef` times the real matrix RT (5 K, 8 n). The
+    wave elevation at the ship's origin, sum_k Re b_k, into F's last element. Returns False, writing nothing, when a
+    component has left its cell (0 <= w <= 1). `phase` must not be phase0."""
     w = slope * psi + offset
     if not (w.min() >= 0.0 and w.max() <= 1.0):
-        return phase0, np.empty(0)
+        return False
     n = phase0.size
-    phase = phase0 + h * (omega + vn * k_cos + ve * k_sin)
+    phase[:] = phase0 + h * (omega + vn * k_cos + ve * k_sin)
     br = amp * np.cos(phase)
     bi = amp * np.sin(phase)
     tau = V0_over_g * (omega + U * (math.cos(psi) * k_cos + math.sin(psi) * k_sin))
@@ -100,10 +100,9 @@ def _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi
     coef[5 * n:6 * n] = bi * tau
     coef[6 * n:7 * n] = br * tau * w
     coef[7 * n:8 * n] = bi * tau * w
-    F = np.empty(R.shape[1] + 1)
-    F[:-1] = np.dot(coef, R)
+    F[:-1] = np.dot(RT, coef)
     F[-1] = np.sum(br)
-    return phase, F
+    return True
 
 
 class _Live:
@@ -136,7 +135,7 @@ class ModelStack:
         self.models = list(models)
         self.dt = dt
         self._system_key = self._cells = self._S = self._elevation = self._phase = None
-        self._dt_phis = self._sea_refs = self._live = None
+        self._dt_phis = self._sea_refs = self._live = self._buffers = None
 
     @staticmethod
     def warm_up():
@@ -151,7 +150,7 @@ class ModelStack:
         fixed.flags.writeable = False     # a sea state's arrays (omega; the amplitudes without a ramp) are read-only
         for amp in (one, fixed):
             _wave_forces(one, fixed, one, one, 0.0, 0.0, 0.05, amp, one, np.full(1, 0.5), 0.0, 1.0, 0.0,
-                         np.zeros((8, 5)), np.empty(8))
+                         np.zeros((5, 8)), np.empty(8), np.empty(1), np.empty(6))
 
     # ------------------------------------------------------------------ course
     def set_course(self, heading_rad: float, drift: Drift, speed: float, v0_tolerance: float = 0.0):
@@ -255,11 +254,12 @@ class ModelStack:
     # ------------------------------------------------------------------ fused steps (hydro.coupled)
     def kernel_inputs(self, t_new: float):
         """What a caller's own kernel needs for a step of dt of every model to t_new (hydro.coupled._steered_step):
-        (W, X, v0, g, wave) with W = [Phi | G0 | G1] (_system), X (K, n + 10) the models' states and previous
-        forces in [:, :n + 5] (_load_states), v0 the V0 of each model's discretisation (NaN: no lateral-current
-        correction), g, and wave = (phases, omega, nu cos mu, nu sin mu, amplitudes at t_new, cell slope, cell
-        offset, R, buffer) of _wave_forces (empty arrays in calm water); None when the models must step by themselves
-        (steppable). The caller hands the step back with keep_step."""
+        (W, X, v0, g, wave, Xn, phase_out) with W = [Phi | G0 | G1] (_system), X (K, n + 10) the models' states and
+        previous forces in [:, :n + 5] (_load_states), v0 the V0 of each model's discretisation (NaN: no
+        lateral-current correction), g, wave = (phases, omega, nu cos mu, nu sin mu, amplitudes at t_new, cell slope,
+        cell offset, RT, buffer) of _wave_forces (empty arrays in calm water), and two buffers for the step's
+        results, the new X and phases (neither is X nor the phases: the stack alternates between two of each); None
+        when the models must step by themselves (steppable). The caller hands the step back with keep_step."""
         live = self._live
         if live is None:
             if not self.steppable():
@@ -272,13 +272,20 @@ class ModelStack:
             X, phase = live.X, live.phase
             sea = live.sea
             if sea is not None and (sea[0] is self._cells) and t_new >= sea[1]:   # constant gains: the same arrays
-                return self._W, X, self._v0, self.models[0].g, (phase,) + sea[2]
+                return (self._W, X, self._v0, self.models[0].g, (phase,) + sea[2]) + self._out_buffers(X, phase)
         m0 = self.models[0]
         wave = self._wave(t_new, phase, m0.heading)
         if live is not None and phase is not None:
             steady = -math.inf if m0._sea is None else m0._sea.steady_after
             live.sea = (self._cells, steady, wave[1:]) if t_new >= steady else None
-        return self._W, X, self._v0, m0.g, wave
+        return (self._W, X, self._v0, m0.g, wave) + self._out_buffers(X, wave[0])
+
+    def _out_buffers(self, X: np.ndarray, phase: np.ndarray):
+        """(Xn, phase_out): buffers of X's and the phases' shapes that are neither of them (of two kept of each)."""
+        b = self._buffers
+        if b is None or b[0].shape != X.shape or b[2].shape != phase.shape:
+            b = self._buffers = (np.empty_like(X), np.empty_like(X), np.empty(phase.shape), np.empty(phase.shape))
+        return (b[1] if X is b[0] else b[0]), (b[3] if phase is b[2] else b[2])
 
     def _wave(self, t_new: float, phase, heading: float):
         """kernel_inputs' wave: _CALM when phase is None, else the components' arrays, their amplitudes at t_new
@@ -289,8 +296,8 @@ class ModelStack:
         c = m0._components
         if self._cells is None:
             self._cells = self._gather_cells(heading, c)
-        slope, offset, R, coef = self._cells
-        return (phase, c.omega, self._k_cos, self._k_sin, m0._amplitudes(t_new), slope, offset, R, coef)
+        slope, offset, RT, coef = self._cells
+        return (phase, c.omega, self._k_cos, self._k_sin, m0._amplitudes(t_new), slope, offset, RT, coef)
 
     def rediscretise(self, k: int, heading_rad: float, drift: Drift, speed: float):
         """Model k's mean course set (ShipMotionModel.set_checked_course, V0 re-discretised) during fused steps; the
@@ -335,13 +342,14 @@ class ModelStack:
             m.drift = drift
             m.beta0 = drift.beta0
             m.course_speed = speed
-        S = np.ascontiguousarray(live.X[:, :self._n + 5])
+        S = live.X[:, :self._n + 5].copy()                        # (the stack's buffers stay its own)
+        phase = None if live.phase is None else live.phase.copy()
         if live.shared:
-            self._store(S, live.t, 0.0, 0.0, live.phase)
+            self._store(S, live.t, 0.0, 0.0, phase)
             for m in self.models:
                 m.north, m.east = live.north, live.east
         else:
-            self._store(S, live.t, *live.d, live.phase)
+            self._store(S, live.t, *live.d, phase)
         if live.phase is not None:
             self._elevation = (live.t, float(live.elevation))
 
@@ -397,7 +405,7 @@ class ModelStack:
             psi = m0.heading
             if self._cells is None or not self._in_cells(psi):
                 self._cells = self._gather_cells(psi, c)
-            slope, offset, R, _ = self._cells
+            slope, offset, RT, _ = self._cells
             w = slope * psi + offset
             U = m0.course_speed
             tau = m0.drift.lateral_velocity(U) / m0.g * (c.omega + U * (math.cos(psi) * self._k_cos
@@ -406,7 +414,7 @@ class ModelStack:
             amp = m0._amplitudes(t) if m0._sea is not None and t[0] < m0._sea.steady_after else m0._amplitudes(t[-1])
             br, bi = amp * np.cos(phases), amp * np.sin(phases)
             coef = np.concatenate([br, bi, br * w, bi * w, br * tau, bi * tau, br * tau * w, bi * tau * w], axis=1)
-            F = (coef @ R).reshape(m, K, 5)
+            F = (coef @ RT.T).reshape(m, K, 5)
             eta = br.sum(axis=1)
             phase = phases[-1].copy()
         X = self._load_states()
@@ -430,20 +438,20 @@ class ModelStack:
         # sin(psi) nu sin(mu), no trigonometry per component; tau = V0 omega_e0 / g (hydro.drift.Drift.tau)
         U = m0.course_speed
         V0_over_g = m0.drift.lateral_velocity(U) / m0.g
+        phase, F = np.empty(c.omega.size), np.empty(5 * len(self.models) + 1)
         for _ in range(2):
             if self._cells is not None:
-                slope, offset, R, coef = self._cells
-                phase, F = _wave_forces(m0._phase, c.omega, self._k_cos, self._k_sin, vn, ve, h, amp, slope, offset,
-                                        psi, U, V0_over_g, R, coef)
-                if F.size:
+                slope, offset, RT, coef = self._cells
+                if _wave_forces(m0._phase, c.omega, self._k_cos, self._k_sin, vn, ve, h, amp, slope, offset,
+                                psi, U, V0_over_g, RT, coef, phase, F):
                     return phase, F
             self._cells = self._gather_cells(psi, c)
         raise RuntimeError("the chi cells of the wave components could not be gathered")   # pragma: no cover
 
     def _gather_cells(self, psi: float, c):
         """The chi cells of the components at heading psi: (slope, offset) of the cell position w = slope psi +
-        offset, the real matrix R (8 n_comp, 5 K) of [LO1, D1, LOt, Dt] (real and -imaginary rows) and a coefficient
-        buffer; model._Excitation.at's interpolation: chi wrapped to [-pi, pi), linear in |chi| on the chi grid,
+        offset, the real matrix RT (5 K, 8 n_comp) of [LO1, D1, LOt, Dt] (real and -imaginary columns; stored this way
+        round, the product with the coefficient vector reads it row by row) and a coefficient buffer; model._Excitation.at's interpolation: chi wrapped to [-pi, pi), linear in |chi| on the chi grid,
         mirrored for chi < 0."""
         chi, j = self._exc.cells(psi - c.direction)
         g = self._exc.chi_grid
@@ -456,12 +464,12 @@ class ModelStack:
         LO = FF[j, i] * sign                                                   # (n_comp, K, 10)
         D = FF[j + 1, i] * sign - LO
         n = j.size
-        R = np.empty((8 * n, LO.shape[1] * 5))
+        RT = np.empty((LO.shape[1] * 5, 8 * n))
         for q, B in enumerate((LO[..., :5], D[..., :5], LO[..., 5:], D[..., 5:])):  # times b, b w, b tau, b tau w
-            B = B.reshape(n, -1)
-            R[2 * q * n:(2 * q + 1) * n] = B.real
-            R[(2 * q + 1) * n:(2 * q + 2) * n] = -B.imag
-        return slope, offset, R, np.empty(8 * n)
+            B = B.reshape(n, -1).T
+            RT[:, 2 * q * n:(2 * q + 1) * n] = B.real
+            RT[:, (2 * q + 1) * n:(2 * q + 2) * n] = -B.imag
+        return slope, offset, RT, np.empty(8 * n)
 
     def wave_elevation(self) -> float:
         """The wave elevation at the ship's origin now (the models share it): from the last step together, or

@@ -14,7 +14,8 @@ a strip theory (U/w^2 B33-type terms in A35, U^2/w^2 A22 in A66, ...) that behav
 stiffness. It is estimated from the data (zero when the data are Kramers-Kronig consistent, e.g. at zero speed).
 
 Modules: spectrum (quadratures, the spectrum of B - B_inf and its tail) -> kernels (K(t), Ogilvie relations) ->
-infinite_frequency (A_inf, B_inf, D) -> state_space (rational fit, realisation) -> stepping (exact hold
+infinite_frequency (A_inf, B_inf, D) -> state_space (rational fit, realisation) -> reduction (balanced
+truncation) -> stepping (exact hold
 discretisation, reference convolution); defaults: the documented fit settings.
 
 API
@@ -26,6 +27,8 @@ API
     discretise(ss, dt, method="zoh") -> DiscreteRadiationStateSpace (exact ZOH / FOH stepping)
     build_memory(omega, A, B, A_inf_hint=None, **fit) -> RadiationStateSpace with .estimate (the two steps in one)
     hold_discretisation(Ac, Bc, dt, method) -> (Phi, G0, G1) (exact ZOH / FOH of any linear system)
+    balanced_truncation(Ar, Br, Cr, omega, rtol=REDUCTION_RTOL) -> ReducedMemory (the smallest order that keeps every
+        coupling's response to rtol of its own size, in real modal form); state_space_response(Ar, Br, Cr, omega)
 """
 
 from hydro.constants import MODES  # noqa: F401
@@ -37,5 +40,7 @@ from hydro.timedomain.memory.kernels import (memory_frequency_response, ogilvie_
 from hydro.timedomain.memory.spectrum import TailModel, _filon, _tail_integral, fit_tail  # noqa: F401
 from hydro.timedomain.memory.state_space import (CouplingFit, RadiationStateSpace, build_memory,  # noqa: F401
                                                 fit_state_space)
+from hydro.timedomain.memory.reduction import (ReducedMemory, balanced_truncation, reduction_grid,  # noqa: F401
+                                              state_space_response)
 from hydro.timedomain.memory.stepping import (DiscreteRadiationStateSpace, convolution_memory, discretise,  # noqa: F401
                                              hold_discretisation)

@@ -10,3 +10,4 @@ TAPER_FRACTION = 0.2        # cosine (Tukey) taper over the last 20 % of [0, t_m
 UPSAMPLE = 4                # B is refined by a cubic spline (factor 4) before the piecewise-linear Filon rule
 SIGNIFICANT_IMPROVEMENT = 0.5   # an extra term (B_inf, D) is kept if it at least halves the Ogilvie residual
 POLE_FLOOR = 0.1            # identified poles satisfy |p| >= 0.1 omega_min
+REDUCTION_RTOL = 1e-4       # balanced truncation: each coupling's response may change by 1e-4 of its own largest size
