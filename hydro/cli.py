@@ -554,6 +554,10 @@ def cmd_memory(args, out=None):
     worst = min(min(r[2], r[3]) for r in ss.table())
     out.write(f"couplings below the target (largest order or passivity reached first): "
               f"{', '.join(short) if short else 'none'}\nlowest R2 of a coupling: {worst:.6f}\n")
+    red = rm.balanced_truncation(ss.Ar, ss.Br, ss.Cr, w)
+    out.write(f"balanced truncation (the memory the time-domain model steps): {red.order_before} -> {red.order} "
+              f"states, every coupling's response kept to {rm.REDUCTION_RTOL:g} of its own size (largest change "
+              f"{red.max_relative_change:.2e}; Hankel bound {red.bound:.2e} in the scaled norm)\n")
     return 0
 
 

@@ -40,7 +40,7 @@ from hydro.manoeuvring.coefficients import ManoeuvringCoefficients
 from hydro.timedomain.frames import EnuPose, ned_to_enu, specific_force_flu
 from hydro.timedomain.model import InputError, check_angle, check_finite, course_velocity
 from hydro.timedomain.simulation import ShipSimulation, load_model_data_all
-from hydro.timedomain.stack import _CALM, ModelStack, _linear_step, _wave_forces
+from hydro.timedomain.stack import _CALM, ModelStack, _linear_step, _rotated_wave_forces
 
 __all__ = ["SteeredShipSimulation", "SteeredOutputs", "speed_weights", "V0_TOLERANCE"]
 
@@ -118,20 +118,20 @@ _X, _S, _POSE, _ETA, _CRS, _BETA = slice(0, 10), slice(10, 20), slice(20, 32), 3
 
 @kernel
 def _steered_step(x, c0, c1, kman, h, speeds, lim_deg, v0_discretised, v0_tolerance, g, W, X,
-                  phase0, omega, k_cos, k_sin, amp, slope, offset, RT, coef, out, Xn, phase):
+                  phase0, z0, omega, k_cos, k_sin, rot, amp, slope, offset, RT, coef, out, Xn, phase, z):
     """One step of h of the steered ship (SteeredShipSimulation._apply_course, _step_manoeuvring and
     ModelStack.step in one call): the course of the state x (_course), the manoeuvring model's RK4 step
-    (son_nomoto_rk4, command (c0, c1) held), the exciting forces of every table speed (_wave_forces; calm water when
-    phase0 is empty) and their linear steps (_linear_step on W and X, ModelStack._system and _load_states), the
+    (son_nomoto_rk4, command (c0, c1) held), the exciting forces of every table speed (_rotated_wave_forces: the
+    phasors z0 carried along; calm water when phase0 is empty) and their linear steps (_linear_step on W and X, ModelStack._system and _load_states), the
     speed-weighted wave-frequency motion and the pose (_pose) of the new state.
 
     Returns (code, j): code 0 done, Xn (K, n + 10) holding the next step's X (the new states and forces in
-    [:, :n + 5]), `phase` the new phases (in waves), out the new state [_X], the blended (q, qd) [_S], the pose
+    [:, :n + 5]), `phase` and `z` the new phases and phasors (in waves), out the new state [_X], the blended (q, qd) [_S], the pose
     [_POSE], the wave elevation [_ETA], the step's course [_CRS] (U, beta0_deg, b, psi, k, f, the clamp flags,
     vn, ve) and the new state's drift angle beta0 [rad] [_BETA]; nothing but out[_CRS] is changed (X's force columns
     and Xn are scratch) when code is 1: the first model j whose V0 has moved by more than v0_tolerance from
     v0_discretised[j] (to re-discretise first), 2: a wave component has left its chi cell (to gather again), 3: x is
-    not finite or not ahead (u > 0, n > 0). Xn and `phase` are buffers of their own (not X, not phase0)."""
+    not finite or not ahead (u > 0, n > 0). Xn, `phase` and `z` are buffers of their own (not X, phase0, z0)."""
     for i in range(10):
         if not math.isfinite(x[i]):
             return 3, -1
@@ -150,8 +150,8 @@ def _steered_step(x, c0, c1, kman, h, speeds, lim_deg, v0_discretised, v0_tolera
     eta = 0.0
     if phase0.shape[0] > 0:
         F = np.empty(5 * K + 1)
-        if not _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0 / g, RT, coef,
-                            phase, F):
+        if not _rotated_wave_forces(phase0, z0, omega, k_cos, k_sin, rot, vn, ve, h, amp, slope, offset, psi, U,
+                                    V0 / g, RT, coef, phase, z, F):
             return 2, -1
         eta = F[5 * K]
         for m in range(K):
@@ -209,12 +209,13 @@ def _warm_up(kernel_constants):
     speeds, v0, out = np.array([6.0, 8.0]), np.zeros(2), np.empty(44)
     W, X, Xn = np.zeros((2, 12, 22)), np.zeros((2, 22)), np.zeros((2, 22))
     _steered_step(x, 0.0, 60.0, kernel_constants, 0.05, speeds, 10.0, v0, 0.05, 9.81, W, X, *_CALM, out, Xn,
-                  np.empty(0))
+                  np.empty(0), np.empty((2, 0)))
     one, fixed = np.zeros(1), np.zeros(1)
     fixed.flags.writeable = False     # a sea state's arrays (omega; the amplitudes without a ramp) are read-only
     for amp in (one, fixed):
-        _steered_step(x, 0.0, 60.0, kernel_constants, 0.05, speeds, 10.0, v0, 0.05, 9.81, W, X, one, fixed, one,
-                      one, amp, one, np.full(1, 0.5), np.zeros((10, 8)), np.empty(8), out, Xn, np.empty(1))
+        _steered_step(x, 0.0, 60.0, kernel_constants, 0.05, speeds, 10.0, v0, 0.05, 9.81, W, X, one,
+                      np.ones((2, 1)), fixed, one, one, np.ones((2, 1)), amp, one, np.full(1, 0.5),
+                      np.zeros((10, 8)), np.empty(8), out, Xn, np.empty(1), np.empty((2, 1)))
     _course(7.0, 0.01, 0.0, speeds, 10.0)
     _speed_interval(speeds, 7.0)
 
@@ -489,13 +490,13 @@ class SteeredShipSimulation:
         inputs = st.kernel_inputs(t_next)
         if inputs is None:
             return None
-        W, X, v0, g, wave, Xn, phase = inputs
+        W, X, v0, g, wave, Xn, phase, z = inputs
         out = self._out
         tol = V0_TOLERANCE
         cmd = self._cmd
         for _ in range(3):
             code, j = _steered_step(self.state, cmd[0], cmd[1], self._kman, self.dt, self.speeds,
-                                    self._max_drift_deg, v0, tol, g, W, X, *wave, out, Xn, phase)
+                                    self._max_drift_deg, v0, tol, g, W, X, *wave, out, Xn, phase, z)
             if code == 0:
                 break
             if code == 3:
@@ -506,7 +507,7 @@ class SteeredShipSimulation:
                 W, v0 = st._W, st._v0
                 tol = math.inf
             else:                                         # a wave component has left its chi cell
-                wave = st.gather_cells(psi, t_next, wave[0])
+                wave = st.gather_cells(psi, t_next, wave[0], wave[1])
         else:                                             # pragma: no cover
             raise RuntimeError("the steered step could not be taken")
         values = out.tolist()
@@ -515,7 +516,7 @@ class SteeredShipSimulation:
         if self.course_log is not None:
             self.course_log.append((self.t, U, b, math.degrees(psi)))
         eta = values[_ETA]
-        st.keep_step(Xn, t_next, psi, b, U, vn * self.dt, ve * self.dt, phase, eta)
+        st.keep_step(Xn, t_next, psi, b, U, vn * self.dt, ve * self.dt, phase, z, eta)
         self._interval = (int(k), f)
         self.state = out[_X].copy()
         self.t = t_next

@@ -27,7 +27,7 @@ def test_the_kernels_are_compiled_in_the_projects_environment():
     if os.environ.get("HYDRO_JIT", "1").strip() == "0":
         pytest.skip("HYDRO_JIT=0 is set for this run")
     assert compiled.COMPILED
-    for f in (son_nomoto_rates, son_nomoto_rk4, stack._linear_step, stack._wave_forces):
+    for f in (son_nomoto_rates, son_nomoto_rk4, stack._linear_step, stack._wave_forces, stack._rotated_wave_forces):
         assert interpreted(f) is not f and callable(interpreted(f)), f
 
 
@@ -98,6 +98,28 @@ def test_the_stack_kernels_equal_their_interpreted_source():
     ph_x, F_x = np.full(nc, 7.0), np.full(5 * K + 1, 7.0)
     assert not stack._wave_forces(**dict(args, offset=np.full(nc, 0.9)), phase=ph_x, F=F_x)
     assert np.all(ph_x == 7.0) and np.all(F_x == 7.0)
+
+    # the phasors carried along (the fused step's form): the same phases and forces as evaluating e^{i theta}, with
+    # the course's part of the phase step both within the series' range and beyond it (cos and sin)
+    for k_scale in (1.0, 30.0):
+        kw = dict(args, k_cos=args["k_cos"] * k_scale, k_sin=args["k_sin"] * k_scale)
+        eps = kw["h"] * (kw["vn"] * kw["k_cos"] + kw["ve"] * kw["k_sin"])
+        assert (np.abs(eps).max() <= stack.SERIES_ROTATION_MAX) == (k_scale == 1.0)
+        ph_t, F_t = np.empty(nc), np.empty(5 * K + 1)
+        assert stack._wave_forces(**kw, phase=ph_t, F=F_t)
+        z0 = np.array([np.cos(kw["phase0"]), np.sin(kw["phase0"])])
+        rot = np.array([np.cos(kw["omega"] * kw["h"]), np.sin(kw["omega"] * kw["h"])])
+        rk = {k: v for k, v in kw.items() if k not in ("phase",)}
+        for fn in (stack._rotated_wave_forces, interpreted(stack._rotated_wave_forces)):
+            ph_r, z_r, F_r = np.empty(nc), np.empty((2, nc)), np.empty(5 * K + 1)
+            assert fn(**dict(rk, coef=np.empty(8 * nc)), z0=z0, rot=rot, phase=ph_r, z=z_r, F=F_r)
+            assert np.array_equal(ph_r, ph_t)
+            assert np.allclose(z_r, [np.cos(ph_t), np.sin(ph_t)], rtol=0, atol=1e-14)
+            assert np.allclose(F_r, F_t, rtol=0, atol=1e-13 * np.abs(F_t).max())
+        z_x = np.full((2, nc), 7.0)
+        assert not stack._rotated_wave_forces(**dict(rk, offset=np.full(nc, 0.9)), z0=z0, rot=rot, phase=ph_x,
+                                              z=z_x, F=F_x)
+        assert np.all(z_x == 7.0) and np.all(ph_x == 7.0) and np.all(F_x == 7.0)
 
 
 _RUN = """

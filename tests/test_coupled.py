@@ -439,29 +439,33 @@ def test_the_steered_step_kernel_changes_nothing_when_it_cannot_step(steered):
     sim.set_waves(RegularWaveSpec(1.0, 10.0, direction_deg=270.0), ramp_s=0.0)
     sim.set_rudder(math.radians(20.0))
     sim.advance_to(60.0)                                         # turning and drifting
-    W, X, v0, g, wave, Xn0, phase0 = sim._stack.kernel_inputs(sim.t + sim.dt)
+    W, X, v0, g, wave, Xn0, phase0, z0 = sim._stack.kernel_inputs(sim.t + sim.dt)
     n = W.shape[1]
-    assert Xn0 is not X and phase0 is not wave[0] and Xn0.shape == X.shape and phase0.shape == wave[0].shape
+    assert Xn0 is not X and phase0 is not wave[0] and z0 is not wave[1]
+    assert Xn0.shape == X.shape and phase0.shape == wave[0].shape and z0.shape == wave[1].shape == (2, wave[0].size)
+    assert np.allclose(wave[1], [np.cos(wave[0]), np.sin(wave[0])], rtol=0, atol=1e-12)   # the phasors e^{i theta}
     cmd, km = sim._cmd, sim._kman
 
     def call(x=None, v0_=None, tol=math.inf, wave_=None, fn=_steered_step):
         out = np.full(44, -7.0)
-        Xc, Xn, phase = X.copy(), np.full(X.shape, -7.0), np.full(phase0.shape, -7.0)
+        Xc, Xn, phase, z = X.copy(), np.full(X.shape, -7.0), np.full(phase0.shape, -7.0), np.full(z0.shape, -7.0)
         r = fn(sim.state if x is None else x, cmd[0], cmd[1], km, sim.dt, sim.speeds, sim._max_drift_deg,
-               v0 if v0_ is None else v0_, tol, g, W, Xc, *(wave if wave_ is None else wave_), out, Xn, phase)
-        return r, Xc, out, Xn, phase
+               v0 if v0_ is None else v0_, tol, g, W, Xc, *(wave if wave_ is None else wave_), out, Xn, phase, z)
+        return r, Xc, out, Xn, phase, z
 
-    (code, j), Xc, out, Xn, phase = call()
+    (code, j), Xc, out, Xn, phase, z = call()
     assert code == 0 and np.array_equal(Xc[:, :n + 5], X[:, :n + 5])
-    (code_i, _), _, out_i, Xn_i, phase_i = call(fn=interpreted(_steered_step))
+    assert np.allclose(z, [np.cos(phase), np.sin(phase)], rtol=0, atol=1e-12)   # the phasors turned with the phases
+    (code_i, _), _, out_i, Xn_i, phase_i, z_i = call(fn=interpreted(_steered_step))
     assert code_i == 0 and np.allclose(out, out_i, rtol=1e-12, atol=1e-12 * np.abs(out_i).max())
     assert np.allclose(Xn[:, :n + 5], Xn_i[:, :n + 5], rtol=0, atol=1e-12 * np.abs(Xn_i[:, :n + 5]).max())
     assert np.allclose(phase, phase_i, rtol=1e-14, atol=0) and not np.array_equal(phase, wave[0])
+    assert np.allclose(z, z_i, rtol=0, atol=1e-14)
     bad = sim.state.copy()
     bad[0] = -1.0
-    refusals = [call(x=bad), call(v0_=v0 + 1.0, tol=0.5), call(wave_=wave[:6] + (wave[6] + 5.0,) + wave[7:])]
-    for ((code, j), Xc, out, Xn, phase), expected in zip(refusals, (3, 1, 2)):
-        assert code == expected and np.all(phase == -7.0)
+    refusals = [call(x=bad), call(v0_=v0 + 1.0, tol=0.5), call(wave_=wave[:8] + (wave[8] + 5.0,) + wave[9:])]
+    for ((code, j), Xc, out, Xn, phase, z), expected in zip(refusals, (3, 1, 2)):
+        assert code == expected and np.all(phase == -7.0) and np.all(z == -7.0)
         assert np.array_equal(Xc[:, :n + 5], X[:, :n + 5]) and np.all(out[:33] == -7.0)
     assert refusals[1][0][1] == 0                                # the first model to re-discretise
 

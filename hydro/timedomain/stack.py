@@ -46,7 +46,10 @@ from hydro.timedomain.model import _MIRROR10, ShipMotionModel
 
 __all__ = ["ModelStack"]
 
-_CALM = tuple(np.empty(0) for _ in range(7)) + (np.empty((0, 0)), np.empty(0))   # kernel_inputs' wave in calm water
+#: kernel_inputs' wave in calm water: (phases, phasors, omega, nu cos mu, nu sin mu, rotations, amplitudes, cell slope,
+#: cell offset, RT, coefficient buffer), all empty
+_CALM = (np.empty(0), np.empty((2, 0)), np.empty(0), np.empty(0), np.empty(0), np.empty((2, 0)), np.empty(0),
+         np.empty(0), np.empty(0), np.empty((0, 0)), np.empty(0))
 
 
 @kernel
@@ -75,23 +78,11 @@ def _linear_run(W, X, F, Q):
     return S
 
 
-@kernel
-def _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0_over_g, RT, coef, phase, F):
-    """The phases after a step of h into `phase` and the exciting forces Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of
-    every model (ModelStack._forces) into F[:-1]: theta_k += h (omega_k + vn nu_k cos mu_k + ve nu_k sin mu_k),
-    b_k = amp_k e^{i theta_k}, w_k = slope_k psi + offset_k the position in the component's chi cell,
-    tau_k = (V0/g) omega_e0,k with omega_e0,k = omega_k + U (cos psi nu_k cos mu_k + sin psi nu_k sin mu_k); the
-    coefficient vector [Re, Im of b, b w, b tau, b tau w] (8 n) in `coef` times the real matrix RT (5 K, 8 n). The
-    wave elevation at the ship's origin, sum_k Re b_k, into F's last element. Returns False, writing nothing, when a
-    component has left its cell (0 <= w <= 1). `phase` must not be phase0."""
-    w = slope * psi + offset
-    if not (w.min() >= 0.0 and w.max() <= 1.0):
-        return False
-    n = phase0.size
-    phase[:] = phase0 + h * (omega + vn * k_cos + ve * k_sin)
-    br = amp * np.cos(phase)
-    bi = amp * np.sin(phase)
-    tau = V0_over_g * (omega + U * (math.cos(psi) * k_cos + math.sin(psi) * k_sin))
+@kernel(inline=True)
+def _force_sum(br, bi, w, tau, RT, coef, F):
+    """F[:-1] = RT [Re, Im of b, b w, b tau, b tau w] (the coefficient vector, 8 n, built in `coef`) and F[-1] =
+    sum Re b (the wave elevation at the ship's origin), for the phasors b = br + i bi of the n components."""
+    n = br.size
     coef[0:n] = br
     coef[n:2 * n] = bi
     coef[2 * n:3 * n] = br * w
@@ -102,22 +93,87 @@ def _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi
     coef[7 * n:8 * n] = bi * tau * w
     F[:-1] = np.dot(RT, coef)
     F[-1] = np.sum(br)
+
+
+@kernel
+def _wave_forces(phase0, omega, k_cos, k_sin, vn, ve, h, amp, slope, offset, psi, U, V0_over_g, RT, coef, phase, F):
+    """The phases after a step of h into `phase` and the exciting forces Re sum_k b_k (F1 + tau_k F_tau)(chi_k) of
+    every model (ModelStack._forces) into F[:-1]: theta_k += h (omega_k + vn nu_k cos mu_k + ve nu_k sin mu_k),
+    b_k = amp_k e^{i theta_k}, w_k = slope_k psi + offset_k the position in the component's chi cell,
+    tau_k = (V0/g) omega_e0,k with omega_e0,k = omega_k + U (cos psi nu_k cos mu_k + sin psi nu_k sin mu_k); the
+    coefficient vector [Re, Im of b, b w, b tau, b tau w] (8 n) in `coef` times the real matrix RT (5 K, 8 n)
+    (_force_sum). The wave elevation at the ship's origin, sum_k Re b_k, into F's last element. Returns False,
+    writing nothing, when a component has left its cell (0 <= w <= 1). `phase` must not be phase0."""
+    w = slope * psi + offset
+    if not (w.min() >= 0.0 and w.max() <= 1.0):
+        return False
+    phase[:] = phase0 + h * (omega + vn * k_cos + ve * k_sin)
+    tau = V0_over_g * (omega + U * (math.cos(psi) * k_cos + math.sin(psi) * k_sin))
+    _force_sum(amp * np.cos(phase), amp * np.sin(phase), w, tau, RT, coef, F)
+    return True
+
+
+#: |eps| up to which _rotated_wave_forces turns a phasor by e^{i eps} from its series (the terms to eps^13 / 13!: the
+#: first one left out, eps^14 / 14!, is below 5e-20 there)
+SERIES_ROTATION_MAX = 0.25
+
+
+@kernel
+def _rotated_wave_forces(phase0, z0, omega, k_cos, k_sin, rot, vn, ve, h, amp, slope, offset, psi, U, V0_over_g, RT,
+                         coef, phase, z, F):
+    """_wave_forces with the components' unit phasors z = e^{i theta} (2, n) (real, imaginary rows) carried along
+    instead of evaluated: z = z0 rot e^{i eps_k}, rot = e^{i h omega_k} (2, n) of the sea state and eps_k = h (vn nu_k
+    cos mu_k + ve nu_k sin mu_k) the course's part of the phase step, e^{i eps} from its Taylor series while
+    |eps| <= SERIES_ROTATION_MAX (else cos and sin). The phases are advanced as in _wave_forces (into `phase`), the
+    phasors into z; the same F. Returns False, writing nothing, when a component has left its cell. A phasor
+    carried over m steps differs from e^{i theta} by ~m x 1e-16."""
+    n = phase0.shape[0]
+    for k in range(n):
+        w = slope[k] * psi + offset[k]
+        if not (w >= 0.0 and w <= 1.0):
+            return False
+    cp, sp = math.cos(psi), math.sin(psi)
+    br = np.empty(n)
+    bi = np.empty(n)
+    w = np.empty(n)
+    tau = np.empty(n)
+    for k in range(n):
+        eps = h * (vn * k_cos[k] + ve * k_sin[k])
+        phase[k] = phase0[k] + h * (omega[k] + vn * k_cos[k] + ve * k_sin[k])
+        if abs(eps) <= SERIES_ROTATION_MAX:
+            e2 = eps * eps
+            c = 1.0 + e2 * (-1.0 / 2 + e2 * (1.0 / 24 + e2 * (-1.0 / 720 + e2 * (1.0 / 40320 + e2 * (
+                -1.0 / 3628800 + e2 * (1.0 / 479001600))))))
+            s = eps * (1.0 + e2 * (-1.0 / 6 + e2 * (1.0 / 120 + e2 * (-1.0 / 5040 + e2 * (1.0 / 362880 + e2 * (
+                -1.0 / 39916800 + e2 * (1.0 / 6227020800)))))))
+        else:
+            c, s = math.cos(eps), math.sin(eps)
+        ar = rot[0, k] * c - rot[1, k] * s          # rot e^{i eps}
+        ai = rot[0, k] * s + rot[1, k] * c
+        zr = z0[0, k] * ar - z0[1, k] * ai
+        zi = z0[0, k] * ai + z0[1, k] * ar
+        z[0, k], z[1, k] = zr, zi
+        br[k], bi[k] = amp[k] * zr, amp[k] * zi
+        w[k] = slope[k] * psi + offset[k]
+        tau[k] = V0_over_g * (omega[k] + U * (cp * k_cos[k] + sp * k_sin[k]))
+    _force_sum(br, bi, w, tau, RT, coef, F)
     return True
 
 
 class _Live:
     """The models' state while the stack keeps it (ModelStack.keep_step .. sync): X (K, n + 10), time, mean course
-    (heading, beta0_deg, speed), the last step's position change d, the phases (None in calm water), the wave
-    elevation, the common position (shared: all models at one position when it began) and the constant part of
+    (heading, beta0_deg, speed), the last step's position change d, the phases and the unit phasors e^{i theta}
+    (None in calm water), the wave elevation, the common position (shared: all models at one position when it began) and the constant part of
     the wave inputs (sea)."""
 
-    __slots__ = ("X", "t", "course", "d", "phase", "elevation", "north", "east", "shared", "sea")
+    __slots__ = ("X", "t", "course", "d", "phase", "phasor", "elevation", "north", "east", "shared", "sea")
 
     def __init__(self, models):
         m0 = models[0]
         self.shared = all(m.north == m0.north and m.east == m0.east for m in models)
         self.north, self.east = m0.north, m0.east
         self.phase = None if m0._components is None else m0._phase
+        self.phasor = None
         self.elevation = 0.0
         self.sea = None
 
@@ -135,7 +191,7 @@ class ModelStack:
         self.models = list(models)
         self.dt = dt
         self._system_key = self._cells = self._S = self._elevation = self._phase = None
-        self._dt_phis = self._sea_refs = self._live = self._buffers = None
+        self._dt_phis = self._sea_refs = self._live = self._buffers = self._rotation = None
 
     @staticmethod
     def warm_up():
@@ -151,6 +207,9 @@ class ModelStack:
         for amp in (one, fixed):
             _wave_forces(one, fixed, one, one, 0.0, 0.0, 0.05, amp, one, np.full(1, 0.5), 0.0, 1.0, 0.0,
                          np.zeros((5, 8)), np.empty(8), np.empty(1), np.empty(6))
+            _rotated_wave_forces(one, np.ones((2, 1)), fixed, one, one, np.ones((2, 1)), 0.0, 0.0, 0.05, amp, one,
+                                 np.full(1, 0.5), 0.0, 1.0, 0.0, np.zeros((5, 8)), np.empty(8), np.empty(1),
+                                 np.empty((2, 1)), np.empty(6))
 
     # ------------------------------------------------------------------ course
     def set_course(self, heading_rad: float, drift: Drift, speed: float, v0_tolerance: float = 0.0):
@@ -208,6 +267,8 @@ class ModelStack:
             self._FF = None
         else:
             self._FF = np.stack([m._exc.FF for m in ms], axis=2)
+            omega = ms[0]._components.omega
+            self._rotation = np.array([np.cos(omega * self.dt), np.sin(omega * self.dt)])   # e^{i omega dt}
             self._exc = ms[0]._exc                  # its chi cells (the grid is the table's, the same for all)
             self._dg = np.diff(self._exc.chi_grid)
             self._k_cos, self._k_sin = ms[0]._k_cos, ms[0]._k_sin
@@ -254,12 +315,13 @@ class ModelStack:
     # ------------------------------------------------------------------ fused steps (hydro.coupled)
     def kernel_inputs(self, t_new: float):
         """What a caller's own kernel needs for a step of dt of every model to t_new (hydro.coupled._steered_step):
-        (W, X, v0, g, wave, Xn, phase_out) with W = [Phi | G0 | G1] (_system), X (K, n + 10) the models' states and
-        previous forces in [:, :n + 5] (_load_states), v0 the V0 of each model's discretisation (NaN: no
-        lateral-current correction), g, wave = (phases, omega, nu cos mu, nu sin mu, amplitudes at t_new, cell slope,
-        cell offset, RT, buffer) of _wave_forces (empty arrays in calm water), and two buffers for the step's
-        results, the new X and phases (neither is X nor the phases: the stack alternates between two of each); None
-        when the models must step by themselves (steppable). The caller hands the step back with keep_step."""
+        (W, X, v0, g, wave, Xn, phase_out, phasor_out) with W = [Phi | G0 | G1] (_system), X (K, n + 10) the models'
+        states and previous forces in [:, :n + 5] (_load_states), v0 the V0 of each model's discretisation (NaN: no
+        lateral-current correction), g, wave = (phases, unit phasors e^{i theta} (2, n), omega, nu cos mu,
+        nu sin mu, the rotations e^{i omega dt} (2, n), amplitudes at t_new, cell slope, cell offset, RT, buffer) of
+        _rotated_wave_forces (empty arrays in calm water), and three buffers for the step's results, the new X,
+        phases and phasors (none of them an input: the stack alternates between two of each); None when the models
+        must step by themselves (steppable). The caller hands the step back with keep_step."""
         live = self._live
         if live is None:
             if not self.steppable():
@@ -268,26 +330,30 @@ class ModelStack:
             FF = self._sea()
             X = self._load_states()
             phase = None if FF is None else self.models[0]._phase
+            phasor = None if FF is None else np.array([np.cos(phase), np.sin(phase)])
         else:                             # the models untouched since the last fused step: its state goes on
-            X, phase = live.X, live.phase
+            X, phase, phasor = live.X, live.phase, live.phasor
             sea = live.sea
             if sea is not None and (sea[0] is self._cells) and t_new >= sea[1]:   # constant gains: the same arrays
-                return (self._W, X, self._v0, self.models[0].g, (phase,) + sea[2]) + self._out_buffers(X, phase)
+                return (self._W, X, self._v0, self.models[0].g, (phase, phasor) + sea[2]) + \
+                    self._out_buffers(X, phase, phasor)
         m0 = self.models[0]
-        wave = self._wave(t_new, phase, m0.heading)
+        wave = self._wave(t_new, phase, phasor, m0.heading)
         if live is not None and phase is not None:
             steady = -math.inf if m0._sea is None else m0._sea.steady_after
-            live.sea = (self._cells, steady, wave[1:]) if t_new >= steady else None
-        return (self._W, X, self._v0, m0.g, wave) + self._out_buffers(X, wave[0])
+            live.sea = (self._cells, steady, wave[2:]) if t_new >= steady else None
+        return (self._W, X, self._v0, m0.g, wave) + self._out_buffers(X, wave[0], wave[1])
 
-    def _out_buffers(self, X: np.ndarray, phase: np.ndarray):
-        """(Xn, phase_out): buffers of X's and the phases' shapes that are neither of them (of two kept of each)."""
+    def _out_buffers(self, X: np.ndarray, phase: np.ndarray, phasor: np.ndarray):
+        """(Xn, phase_out, phasor_out): buffers of the shapes of X, the phases and the phasors that are none of
+        them (of two kept of each)."""
         b = self._buffers
         if b is None or b[0].shape != X.shape or b[2].shape != phase.shape:
-            b = self._buffers = (np.empty_like(X), np.empty_like(X), np.empty(phase.shape), np.empty(phase.shape))
-        return (b[1] if X is b[0] else b[0]), (b[3] if phase is b[2] else b[2])
+            b = self._buffers = (np.empty_like(X), np.empty_like(X), np.empty(phase.shape), np.empty(phase.shape),
+                                 np.empty(phasor.shape), np.empty(phasor.shape))
+        return (b[1] if X is b[0] else b[0]), (b[3] if phase is b[2] else b[2]), (b[5] if phasor is b[4] else b[4])
 
-    def _wave(self, t_new: float, phase, heading: float):
+    def _wave(self, t_new: float, phase, phasor, heading: float):
         """kernel_inputs' wave: _CALM when phase is None, else the components' arrays, their amplitudes at t_new
         and the chi cells (gathered at `heading` if there are none)."""
         if phase is None:
@@ -297,7 +363,8 @@ class ModelStack:
         if self._cells is None:
             self._cells = self._gather_cells(heading, c)
         slope, offset, RT, coef = self._cells
-        return (phase, c.omega, self._k_cos, self._k_sin, m0._amplitudes(t_new), slope, offset, RT, coef)
+        return (phase, phasor, c.omega, self._k_cos, self._k_sin, self._rotation, m0._amplitudes(t_new), slope,
+                offset, RT, coef)
 
     def rediscretise(self, k: int, heading_rad: float, drift: Drift, speed: float):
         """Model k's mean course set (ShipMotionModel.set_checked_course, V0 re-discretised) during fused steps; the
@@ -305,24 +372,25 @@ class ModelStack:
         self.models[k].set_checked_course(heading_rad, drift, speed)
         self._system(self.dt)
 
-    def gather_cells(self, psi: float, t_new: float, phase):
-        """The chi cells at heading psi gathered again: the `wave` of kernel_inputs (of the phases given) with them."""
+    def gather_cells(self, psi: float, t_new: float, phase, phasor):
+        """The chi cells at heading psi gathered again: the `wave` of kernel_inputs (of the phases and phasors given)
+        with them."""
         self._cells = None
-        return self._wave(t_new, phase, psi)
+        return self._wave(t_new, phase, phasor, psi)
 
     def keep_step(self, X: np.ndarray, t_new: float, heading_rad: float, beta0_deg: float, speed: float,
-                  d_north: float, d_east: float, phase, elevation: float):
+                  d_north: float, d_east: float, phase, phasor, elevation: float):
         """A step a caller computed from kernel_inputs: X (K, n + 10) with the new states and forces in [:, :n + 5],
         the mean course it was taken on (heading [rad], a drift angle in the table's range [deg], speed; the
-        re-discretisations done), the time, the position moved, the phases and the wave elevation at t_new (the
-        last two ignored in calm water). The stack keeps it (the models are written at the next sync): the
+        re-discretisations done), the time, the position moved, the phases, phasors and the wave elevation at t_new
+        (the last three ignored in calm water). The stack keeps it (the models are written at the next sync): the
         models must not be used directly before sync()."""
         live = self._live
         if live is None:
             live = self._live = _Live(self.models)
         live.X, live.t, live.course, live.d = X, t_new, (heading_rad, beta0_deg, speed), (d_north, d_east)
         if live.phase is not None:
-            live.phase, live.elevation = phase, elevation
+            live.phase, live.phasor, live.elevation = phase, phasor, elevation
         live.north += d_north
         live.east += d_east
         if not live.shared:                     # each model its own position: written at once
