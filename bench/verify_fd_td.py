@@ -5,11 +5,13 @@ Builds an S-175 table (Fn 0.15, lambda/L 0.4-3.0 at 9 frequencies, headings 0-18
   1. the table's exact-shift RAO against the strip solver's (hydro rao --tables --drift vs hydro rao --drift);
   2. the time-domain steady state (regular wave, amplitude 1 m, fitted at the true encounter frequency) against the
      exact-shift frequency-domain solution with the model's own stiffness and viscous damping, for the fitted
-     memory at the default R2 and at a tighter R2;
+     memory at the default R2 and at a tighter R2, each as the time-domain model uses it (reduced by balanced
+     truncation, hydro.timedomain.memory.reduction) and, with --reduction both, also as fitted;
   3. the paper's first-order treatment against the exact one;
 and the worst case per DOF (DOFs below 0.02 of the wave amplitude / slope are shown in brackets, not judged).
 
     PYTHONPATH=$PWD python bench/verify_fd_td.py [--roll-damping critical|ikeda] [--r2 0.99999,0.999999]
+        [--reduction on|both]
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from hydro.ship import load_ship  # noqa: E402
 from hydro.strip.response import solver_response, table_response  # noqa: E402
 from hydro.strip.seakeeping import Seakeeping  # noqa: E402
 from hydro.tables.table import build_tables, load_tables, save_tables  # noqa: E402
+from hydro.timedomain.memory import REDUCTION_RTOL  # noqa: E402
 from hydro.timedomain.model import MemoryModel, ShipMotionModel  # noqa: E402
 from hydro.verification.fd_td import FLOOR, agreement, fd_with_model_stiffness, td_steady_state  # noqa: E402
 
@@ -64,6 +67,8 @@ def main(argv=None):
     ap.add_argument("--roll-damping", default="critical", choices=["critical", "ikeda"])
     ap.add_argument("--r2", default="0.99999,0.999999", help="memory fit targets R2 (comma-separated)")
     ap.add_argument("--table", default=None, help="reuse a table file built with these settings")
+    ap.add_argument("--reduction", default="on", choices=["on", "both"],
+                    help="the memory as the time-domain model uses it (balanced truncation), or that and the fit")
     args = ap.parse_args(argv)
     ship = load_ship("s175")
     g = ship.g
@@ -98,10 +103,12 @@ def main(argv=None):
     _print_block("3. the paper's first-order treatment vs the exact shift (table)", errs_fo, judged, lam_of)
 
     # 2. time domain vs frequency domain with the model's own stiffness and damping
-    for r2 in (float(v) for v in args.r2.split(",")):
+    reductions = (REDUCTION_RTOL,) if args.reduction == "on" else (None, REDUCTION_RTOL)
+    for r2, rtol in ((float(v), r) for v in args.r2.split(",") for r in reductions):
         t0 = time.perf_counter()
-        mem = MemoryModel.from_tables(tab, r2_target=r2)
+        mem = MemoryModel.from_tables(tab, r2_target=r2, reduction_rtol=rtol)
         t_fit = time.perf_counter() - t0
+        form = "as fitted" if rtol is None else f"reduced from {mem.fitted_order}"
         t0 = time.perf_counter()
         errs, judged = {}, {}
         for beta in BETAS:
@@ -116,7 +123,8 @@ def main(argv=None):
                 errs[(beta, chi)] = np.array([r[0] for r in rows])
                 judged[(beta, chi)] = np.array([r[1] for r in rows])
         _print_block(f"2. time-domain steady state vs frequency domain (model's stiffness and damping), memory "
-                     f"R2 >= {r2:g} ({mem.n_states} states, fit {t_fit:.1f} s, runs {time.perf_counter() - t0:.1f} s)",
+                     f"R2 >= {r2:g} ({mem.n_states} states {form}, fit {t_fit:.1f} s, runs "
+                     f"{time.perf_counter() - t0:.1f} s)",
                      errs, judged, lam_of)
 
     # the case of a measurement: S-175, Fn 0.15, beta0 -10 deg, beam waves, periods 8.04, 11.59, 15.0 s (default
