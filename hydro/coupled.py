@@ -45,7 +45,9 @@ from hydro.timedomain.stack import _CALM, ModelStack, _linear_step, _rotated_wav
 __all__ = ["SteeredShipSimulation", "SteeredOutputs", "speed_weights", "V0_TOLERANCE"]
 
 #: the lateral-current correction of the radiation impedance is re-discretised when V0 has moved by more than this
-#: [m/s] (0.05 m/s: 0.4 deg of drift at 7 m/s); the excitation and the kinematics follow every step exactly
+#: [m/s] (0.05 m/s: 0.4 deg of drift at 7 m/s) from the V0 of its discretisation, which is then taken this far ahead
+#: of V0 in the direction it moves (ShipMotionModel._discretisation_v0); the excitation and the kinematics follow
+#: every step exactly
 V0_TOLERANCE = 0.05
 
 
@@ -503,7 +505,7 @@ class SteeredShipSimulation:
                 return None
             U, b, psi = float(out[33]), float(out[35]), float(out[36])
             if code == 1:                                 # re-discretise model j (one per step: ModelStack.set_course)
-                st.rediscretise(j, psi, self._drift(b), U)
+                st.rediscretise(j, psi, self._drift(b), U, V0_TOLERANCE)
                 W, v0 = st._W, st._v0
                 tol = math.inf
             else:                                         # a wave component has left its chi cell

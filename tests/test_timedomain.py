@@ -313,3 +313,35 @@ def test_fitted_memory_reproduces_every_dof_of_the_frequency_domain_solution(tab
         worst = max([worst, *err])
     print(f"beta0 {beta:g} chi {chi_deg:g}: largest error {100 * worst:.2f} % of the amplitude")
     assert checked >= (12 if chi_deg == 0 and beta == 0 else 20)
+
+
+def test_a_gradual_v0_change_is_discretised_ahead_and_a_jump_at_v0(tables, fitted_memory):
+    """set_checked_course with a V0 tolerance: a gradual drift change keeps |V0 - V0_d| within the tolerance at
+    every call with one re-discretisation per band width 2 tol (V0_d taken tol ahead of V0, never beyond the
+    table's drift range); a jump, or no tolerance, discretises at V0 itself; a discretisation at a given V0 is the
+    model's at the drift of that V0."""
+    from hydro.drift import Drift
+
+    tol = 0.05
+    m = ShipMotionModel(tables, fitted_memory, dt=0.05)
+    U, lim = m.course_speed, m.max_drift_deg
+    span = U * math.radians(lim)
+    count, Phi = 0, m.Phi
+    for b in np.linspace(0.0, lim, 400):           # V0 from 0 to -span in steps of span/400 (<< tol)
+        m.set_checked_course(0.0, Drift(float(b)), U, tol)
+        count += m.Phi is not Phi
+        Phi = m.Phi
+        assert abs(m.V0 - m._v0_discretised) <= tol * (1 + 1e-12)
+        assert abs(m._v0_discretised) <= span * (1 + 1e-12)
+    # re-discretised near V0 = -tol, -3 tol, -5 tol, ...: half of span / tol
+    assert abs(count - (span + tol) / (2 * tol)) <= 1.0 and count < 0.6 * span / tol
+    # the last one is within tol of the range's end (and not beyond it)
+    assert -span * (1 + 1e-12) <= m._v0_discretised <= -span + tol
+    # discretised at V0_d = the model discretised at the drift whose V0 is V0_d (no tolerance: at V0 itself)
+    other = ShipMotionModel(tables, fitted_memory, dt=0.05)
+    other.set_checked_course(0.0, Drift(math.degrees(-m._v0_discretised / U)), U, 0.0)
+    assert other._v0_discretised == other.V0
+    assert np.allclose(other.Phi, m.Phi, rtol=0, atol=1e-12 * np.abs(m.Phi).max())
+    # a jump of more than twice the tolerance: at V0
+    m.set_checked_course(0.0, Drift(-2.0), U, tol)
+    assert m._v0_discretised == m.V0

@@ -309,11 +309,12 @@ class ShipMotionModel:
         Cs[4, 4] += Minf[4, 4] * wc**2
         return self.C + Cs
 
-    def _system_matrices(self):
+    def _system_matrices(self, V0: float | None = None):
+        """(Ac, Bc) of the continuous system, with the lateral-current correction at V0 (default the course's)."""
         mem = self.memory
         Minf = self.M + mem.A_inf
         Bd = mem.B_inf + self.B_visc
-        V0 = self.V0
+        V0 = self.V0 if V0 is None else V0
         self._v0_discretised = V0
         if self.current_correction and V0 != 0.0:
             dA, dB = self._current_matrices()
@@ -358,8 +359,10 @@ class ShipMotionModel:
         p = c.amplitude**2
         return float(max(np.sum(p * np.abs(we)) / np.sum(p), self.tables.omega_grid[0]))
 
-    def _discretise(self):
-        Ac, Bc = self._system_matrices()
+    def _discretise(self, V0: float | None = None):
+        """Phi, G0, G1 of a step of dt (first-order hold), the lateral-current correction at V0 (default the
+        course's)."""
+        Ac, Bc = self._system_matrices(V0)
         self._Ac, self._Bc = Ac, Bc
         self._partial = {}  # step length -> (Phi, G0, G1) for steps other than dt (advance_to)
         # one BLAS thread: for matrices of ~100 rows a second thread costs more than it saves (twice the time when
@@ -434,7 +437,20 @@ class ShipMotionModel:
         self.beta0 = drift.beta0
         self.course_speed = speed
         if self.current_correction and abs(self.V0 - self._v0_discretised) > v0_tolerance:
-            self._discretise()
+            self._discretise(self._discretisation_v0(v0_tolerance))
+
+    def _discretisation_v0(self, v0_tolerance: float) -> float:
+        """The V0 [m/s] a re-discretisation takes once V0 has left the band |V0 - V0_d| <= v0_tolerance around the
+        last discretisation's V0_d: V0 itself after a jump (a change of more than twice the tolerance) or without a
+        tolerance (0 or inf); after a gradual change, V0 + v0_tolerance in the direction V0 has moved (within the
+        table's drift range at the course speed), so that a change that goes on crosses the whole band before the
+        next re-discretisation: half as many of them for the same bound |V0 - V0_d| <= v0_tolerance."""
+        V0 = self.V0
+        change = V0 - self._v0_discretised
+        if not 0.0 < v0_tolerance < math.inf or abs(change) > 2.0 * v0_tolerance:
+            return V0
+        limit = self.course_speed * math.radians(self.max_drift_deg)
+        return min(limit, max(-limit, V0 + math.copysign(v0_tolerance, change)))
 
     # ------------------------------------------------------------------ stepping
     def _course_velocity(self):

@@ -366,10 +366,11 @@ class ModelStack:
         return (phase, phasor, c.omega, self._k_cos, self._k_sin, self._rotation, m0._amplitudes(t_new), slope,
                 offset, RT, coef)
 
-    def rediscretise(self, k: int, heading_rad: float, drift: Drift, speed: float):
-        """Model k's mean course set (ShipMotionModel.set_checked_course, V0 re-discretised) during fused steps; the
-        stacked matrices with it. The model's dynamic state is not touched (it may be kept by the stack)."""
-        self.models[k].set_checked_course(heading_rad, drift, speed)
+    def rediscretise(self, k: int, heading_rad: float, drift: Drift, speed: float, v0_tolerance: float = 0.0):
+        """Model k's mean course set (ShipMotionModel.set_checked_course with v0_tolerance: re-discretised, as
+        set_course would, when its V0 has left the band) during fused steps; the stacked matrices with it. The
+        model's dynamic state is not touched (it may be kept by the stack)."""
+        self.models[k].set_checked_course(heading_rad, drift, speed, v0_tolerance)
         self._system(self.dt)
 
     def gather_cells(self, psi: float, t_new: float, phase, phasor):
