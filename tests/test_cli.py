@@ -261,10 +261,15 @@ def test_memory_command_reports_every_coupling(small_table_path, capsys):
     assert {"sway-sway", "heave-heave", "roll-roll", "pitch-pitch", "yaw-yaw", "heave-pitch", "sway-yaw"} <= names
     assert all(r[5] == "yes" for r in rows if r[0].split("-")[0] == r[0].split("-")[1])  # diagonal: passive
     lines = out.strip().splitlines()
-    lowest = float(lines[-1].split()[-1])
+    lowest = float(next(x for x in lines if x.startswith("lowest R2")).split()[-1])
     assert lowest == pytest.approx(min(min(float(r[2]), float(r[3])) for r in rows), abs=2e-6)
     assert lowest >= 0.99  # the fit's documented floor for every coupling
-    below = lines[-2].split(": ", 1)[1]
+    below = next(x for x in lines if x.startswith("couplings below")).split(": ", 1)[1]
+    # the balanced truncation the time-domain model steps: from the fit's total to fewer states
+    total = int(next(x for x in lines if x.startswith("total states")).split()[-1])
+    reduced = next(x for x in lines if x.startswith("balanced truncation"))
+    before, after = (int(v) for v in reduced.split(": ", 1)[1].split(" states")[0].split(" -> "))
+    assert before == total == sum(int(r[1]) for r in rows) and 0 < after < before
     short = {r[0] for r in rows if min(float(r[2]), float(r[3])) < 0.99999}
     assert (set(below.split(", ")) if below != "none" else set()) == short
     code, _, err = run(["memory", "--tables", small_table_path, "--r2", "1.5"], capsys)
