@@ -121,19 +121,19 @@ _X, _S, _POSE, _ETA, _CRS, _BETA = slice(0, 10), slice(10, 20), slice(20, 32), 3
 @kernel
 def _steered_step(x, c0, c1, kman, h, speeds, lim_deg, v0_discretised, v0_tolerance, g, W, X,
                   phase0, z0, omega, k_cos, k_sin, rot, amp, slope, offset, RT, coef, out, Xn, phase, z):
-    """One step of h of the steered ship (SteeredShipSimulation._apply_course, _step_manoeuvring and
-    ModelStack.step in one call): the course of the state x (_course), the manoeuvring model's RK4 step
-    (son_nomoto_rk4, command (c0, c1) held), the exciting forces of every table speed (_rotated_wave_forces: the
-    phasors z0 carried along; calm water when phase0 is empty) and their linear steps (_linear_step on W and X, ModelStack._system and _load_states), the
+    """One step of h of the steered ship (SteeredShipSimulation._apply_course, _step_manoeuvring and ModelStack.step in
+    one call): the course of the state x (_course), the manoeuvring model's RK4 step (son_nomoto_rk4, command (c0, c1)
+    held), the exciting forces of every table speed (_rotated_wave_forces: the phasors z0 carried along; calm water when
+    phase0 is empty) and their linear steps (_linear_step on W and X, ModelStack._system and _load_states), the
     speed-weighted wave-frequency motion and the pose (_pose) of the new state.
 
-    Returns (code, j): code 0 done, Xn (K, n + 10) holding the next step's X (the new states and forces in
-    [:, :n + 5]), `phase` and `z` the new phases and phasors (in waves), out the new state [_X], the blended (q, qd) [_S], the pose
-    [_POSE], the wave elevation [_ETA], the step's course [_CRS] (U, beta0_deg, b, psi, k, f, the clamp flags,
-    vn, ve) and the new state's drift angle beta0 [rad] [_BETA]; nothing but out[_CRS] is changed (X's force columns
-    and Xn are scratch) when code is 1: the first model j whose V0 has moved by more than v0_tolerance from
-    v0_discretised[j] (to re-discretise first), 2: a wave component has left its chi cell (to gather again), 3: x is
-    not finite or not ahead (u > 0, n > 0). Xn, `phase` and `z` are buffers of their own (not X, phase0, z0)."""
+    Returns (code, j): code 0 done, Xn (K, n + 10) holding the next step's X (the new states and forces in [:, :n + 5]),
+    `phase` and `z` the new phases and phasors (in waves), out the new state [_X], the blended (q, qd) [_S], the pose
+    [_POSE], the wave elevation [_ETA], the step's course [_CRS] (U, beta0_deg, b, psi, k, f, the clamp flags, vn, ve)
+    and the new state's drift angle beta0 [rad] [_BETA]; nothing but out[_CRS] is changed (X's force columns and Xn are
+    scratch) when code is 1: the first model j whose V0 has moved by more than v0_tolerance from v0_discretised[j] (to
+    re-discretise first), 2: a wave component has left its chi cell (to gather again), 3: x is not finite or not ahead
+    (u > 0, n > 0). Xn, `phase` and `z` are buffers of their own (not X, phase0, z0)."""
     for i in range(10):
         if not math.isfinite(x[i]):
             return 3, -1

@@ -162,9 +162,9 @@ def _rotated_wave_forces(phase0, z0, omega, k_cos, k_sin, rot, vn, ve, h, amp, s
 
 class _Live:
     """The models' state while the stack keeps it (ModelStack.keep_step .. sync): X (K, n + 10), time, mean course
-    (heading, beta0_deg, speed), the last step's position change d, the phases and the unit phasors e^{i theta}
-    (None in calm water), the wave elevation, the common position (shared: all models at one position when it began) and the constant part of
-    the wave inputs (sea)."""
+    (heading, beta0_deg, speed), the last step's position change d, the phases and the unit phasors e^{i theta} (None in
+    calm water), the wave elevation, the common position (shared: all models at one position when it began) and the
+    constant part of the wave inputs (sea)."""
 
     __slots__ = ("X", "t", "course", "d", "phase", "phasor", "elevation", "north", "east", "shared", "sea")
 
@@ -518,10 +518,10 @@ class ModelStack:
         raise RuntimeError("the chi cells of the wave components could not be gathered")   # pragma: no cover
 
     def _gather_cells(self, psi: float, c):
-        """The chi cells of the components at heading psi: (slope, offset) of the cell position w = slope psi +
-        offset, the real matrix RT (5 K, 8 n_comp) of [LO1, D1, LOt, Dt] (real and -imaginary columns; stored this way
-        round, the product with the coefficient vector reads it row by row) and a coefficient buffer; model._Excitation.at's interpolation: chi wrapped to [-pi, pi), linear in |chi| on the chi grid,
-        mirrored for chi < 0."""
+        """The chi cells of the components at heading psi: (slope, offset) of the cell position w = slope psi + offset,
+        the real matrix RT (5 K, 8 n_comp) of [LO1, D1, LOt, Dt] (real and -imaginary columns; stored this way round,
+        the product with the coefficient vector reads it row by row) and a coefficient buffer; model._Excitation.at's
+        interpolation: chi wrapped to [-pi, pi), linear in |chi| on the chi grid, mirrored for chi < 0."""
         chi, j = self._exc.cells(psi - c.direction)
         g = self._exc.chi_grid
         s = np.where(chi < 0, -1.0, 1.0)             # |chi| = s (psi + (chi - psi)) within the cell
