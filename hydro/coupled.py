@@ -595,10 +595,6 @@ class SteeredShipSimulation:
         s = self._stack.blend(self.weights)
         return s[0:5], s[5:10], self._stack.wave_elevation()
 
-    def _blend(self, part) -> np.ndarray:
-        """The speed interpolation of a seakeeping model's quantity: sum over the table speeds of w_k part(model_k)."""
-        return self._stack.blend(self.weights, [part(s.model) for s in self.wave_models])
-
     def outputs(self) -> SteeredOutputs:
         x = self.state
         s = self._stack.blend(self.weights)       # wave-frequency (q, qd)
@@ -628,10 +624,10 @@ class SteeredShipSimulation:
         a_n = d[0] * c - d[1] * s_ - psi_dot * (u * s_ + v * c)
         a_e = d[0] * s_ + d[1] * c + psi_dot * (u * c - v * s_)
         q, qd, _ = self.wave_frequency()
-        qdd = self._blend(lambda m: m.accelerations())
+        qdd = self.weights @ self._stack.accelerations()     # (the stack's kept state: no sync)
         ax, ay = -2.0 * psi_dot * qd[0], qdd[0] - psi_dot**2 * q[0]
         a_ned = (a_n + c * ax - s_ * ay, a_e + s_ * ax + c * ay, qdd[1])
-        f = specific_force_flu(o.roll, o.pitch, o.yaw, a_ned, self.wave_models[0].model.g)
+        f = specific_force_flu(o.roll, o.pitch, o.yaw, a_ned, self._wave_models[0].model.g)
         e = ned_to_enu(o.north, o.east, o.down, o.roll, o.pitch, o.yaw, o.u, o.v, o.w, o.p, o.q, o.r)
         return ImuOutputs(orientation=e.orientation, angular_velocity=e.angular_velocity,
                           linear_acceleration=(float(f[0]), float(f[1]), float(f[2])))

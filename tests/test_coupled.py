@@ -413,9 +413,12 @@ def test_the_fused_step_equals_the_parts_and_hands_the_models_back(multi_speed_p
                 assert ma.drift.beta0_deg == pytest.approx(mb.drift.beta0_deg, rel=1e-9)
                 assert ma.course_speed == pytest.approx(mb.course_speed, rel=1e-12)
                 assert ma._v0_discretised == pytest.approx(mb._v0_discretised, rel=1e-9)
-        if k == 600:
+        if k in (600, 601):
             fa, fb = (np.array(s.imu().linear_acceleration) for s in sims)
             assert np.allclose(fa, fb, rtol=0, atol=1e-9 * np.abs(fb).max())
+            assert sims[0]._stack._live is not None               # the IMU read the kept state, not the models
+            sims[0]._stack.sync()
+            assert np.array_equal(np.array(sims[0].imu().linear_acceleration), fa)   # the same after writing it back
     assert calls["fused"] == n_steps
     a, b = np.array(rows[0]), np.array(rows[1])
     assert np.degrees(np.abs(b[:, 5] - b[0, 5]).max()) > 20.0               # across cells of the chi grid

@@ -552,6 +552,16 @@ class ModelStack:
             return float(e[1])
         return m0.wave_elevation()
 
+    def accelerations(self) -> np.ndarray:
+        """Every model's q_dd (K, 5) now (ShipMotionModel.accelerations: (Ac s + Bc F)[5:10]), from the state the stack
+        keeps after fused steps without writing it to the models (sync), or from the models."""
+        live = self._live
+        if live is None:
+            return np.stack([m.accelerations() for m in self.models])
+        n = self._n
+        return np.stack([m._Ac[5:10] @ live.X[k, :m.state.size] + m._Bc[5:10] @ live.X[k, n:n + 5]
+                         for k, m in enumerate(self.models)])
+
     def blend(self, weights: np.ndarray, values=None) -> np.ndarray:
         """sum_k weights_k values_k over the models (the speed interpolation of a steered ship): values a list of
         one array per model, by default each model's (q, qd), (10,)."""
