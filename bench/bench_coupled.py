@@ -5,8 +5,10 @@
 Prints, per step and as a real-time factor: the manoeuvring model alone, the steered ship in calm water and in an
 irregular sea (JONSWAP Hs 3 m, Tp 10 s, 200 components, waves from the port beam) during a 10 deg turning circle,
 with the number of table speeds (seakeeping models stepped per step), whether the kernels are compiled
-(hydro.compiled; HYDRO_JIT=0 runs them interpreted) and the machine's load average. Figures are
-printed, never asserted (goal: >= 1000x real time per step)."""
+(hydro.compiled; HYDRO_JIT=0 runs them interpreted) and the machine's load average. Each case is the best of
+--repeat runs; before each run 2000 steps of the manoeuvring model alone are timed and printed in [] with the best
+one: on a shared host the same code runs up to twice as slowly for seconds at a time, and that figure says how fast
+the machine was. Figures are printed, never asserted (goal: >= 1000x real time per step)."""
 
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ def main():
     ap.add_argument("--tables", required=True)
     ap.add_argument("--duration", type=float, default=600.0)
     ap.add_argument("--dt", type=float, default=0.05)
-    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--parts", action="store_true",
                     help="also where a single step's time goes: in the steady turn (after 400 s), per part of "
                          "advance_to, and the re-discretisations of the turning circle from the straight run")
@@ -45,9 +47,23 @@ def main():
     print(f"first steps (kernels compiled or loaded): {time.perf_counter() - t0:.2f} s")
     n = int(round(args.duration / args.dt))
 
+    m = ManoeuvringModel(sim.manoeuvring.coeffs)
+    x0 = sim.manoeuvring.straight_run_state(float(sim.command[1]))
+
+    def yardstick(steps=2000):
+        """us per step of the manoeuvring model alone (how fast the machine is right now: on a shared host it
+        changes by up to 2x within seconds)."""
+        x = x0
+        t = time.perf_counter()
+        for _ in range(steps):
+            x = m.step(x, (math.radians(10.0), float(sim.command[1])), args.dt)
+        return 1e6 * (time.perf_counter() - t) / steps
+
     def run(waves, block=False):
-        best = math.inf
+        """The best repeat's wall time and the yardstick measured just before it."""
+        best = (math.inf, math.nan)
         for _ in range(args.repeat):
+            y = yardstick()
             sim.reset()
             sim.set_waves(IrregularSeaSpec(hs=3.0, tp=10.0, direction_deg=270.0) if waves else None, ramp_s=30.0)
             sim.set_rudder(math.radians(10.0))
@@ -57,25 +73,21 @@ def main():
             else:
                 for k in range(1, n + 1):
                     sim.advance_to(k * args.dt)
-            best = min(best, time.perf_counter() - t)
+            best = min(best, (time.perf_counter() - t, y))
         return best
 
-    m = ManoeuvringModel(sim.manoeuvring.coeffs)
-    x = sim.manoeuvring.straight_run_state(float(sim.command[1]))
-    t = time.perf_counter()
-    for _ in range(n):
-        x = m.step(x, (math.radians(10.0), float(sim.command[1])), args.dt)
-    tm = time.perf_counter() - t
-    print(f"manoeuvring model alone: {1e6 * tm / n:8.1f} us/step, {args.duration / tm:8.0f}x real time")
+    tm = min(yardstick(n) for _ in range(args.repeat)) * 1e-6 * n
+    print(f"manoeuvring model alone: {1e6 * tm / n:8.1f} us/step, {args.duration / tm:8.0f}x real time (best of "
+          f"{args.repeat}; each repeat below is preceded by 2000 such steps, their us/step in [])")
     if args.parts:
         parts(sim, args)
     for label, waves in (("steered ship, calm water", False), ("steered ship, irregular sea", True)):
-        w = run(waves)
+        w, y = run(waves)
         print(f"{label} ({sim.speeds.size} seakeeping models), per step: {1e6 * w / n:8.1f} us/step, "
-              f"{args.duration / w:8.0f}x real time (goal >= 1000x)")
-        w = run(waves, block=True)
+              f"{args.duration / w:8.0f}x real time (goal >= 1000x) [{y:.1f}]")
+        w, y = run(waves, block=True)
         print(f"{label} ({sim.speeds.size} seakeeping models), run() 1-s blocks: {1e6 * w / n:8.1f} us/step, "
-              f"{args.duration / w:8.0f}x real time")
+              f"{args.duration / w:8.0f}x real time [{y:.1f}]")
 
 
 def parts(sim, args):
