@@ -11,13 +11,24 @@ import pytest
 from hydro.tables.table import load_tables
 from hydro.timedomain.memory import REDUCTION_RTOL, balanced_truncation, reduction_grid, state_space_response
 from hydro.timedomain.model import MemoryModel, ShipMotionModel
+from hydro.timedomain.simulation import load_model_data
 from hydro.timedomain.waves import IrregularSea
 
 
 @pytest.fixture(scope="module")
 def fits(small_table_path):
+    """The session table, its memory as fitted and as the time-domain model takes it (load_model_data: the default
+    MemoryModel.from_tables, kept for the whole run), the latter checked to be the balanced truncation of the former."""
     t = load_tables(small_table_path)
-    return t, MemoryModel.from_tables(t, reduction_rtol=None), MemoryModel.from_tables(t)
+    full = MemoryModel.from_tables(t, reduction_rtol=None)
+    used = load_model_data(small_table_path).memory
+    red = balanced_truncation(full.Ar, full.Br, full.Cr, t.omega_grid)
+    assert used.fitted_order == full.n_states and used.reduction_change == red.max_relative_change
+    for name in ("Ar", "Br", "Cr"):
+        assert np.array_equal(getattr(used, name), getattr(red, name)), name
+    for name in ("A_inf", "B_inf", "C_speed"):
+        assert np.array_equal(getattr(used, name), getattr(full, name)), name
+    return t, full, used
 
 
 def _pair_block(sigma, beta, c):
