@@ -410,8 +410,10 @@ class SteeredShipSimulation:
         self._course_warnings(U, beta0_deg, speed_clamped, drift_clamped)
         if not U > 0:
             raise InputError(f"t = {self.t:.2f} s: speed {U!r} m/s: the seakeeping model needs a forward speed > 0")
-        # b lies in the table's drift range (-lim .. lim) by the clamp: Drift(b) is the table's checked drift
-        self._stack.set_course(float(psi), self._drift(b), float(U), v0_tolerance=V0_TOLERANCE)
+        # b lies in the table's drift range (-lim .. lim) by the clamp: Drift(b) is the table's checked drift; a held
+        # course is discretised at its own V0 (it does not move on: no tolerance, no lead)
+        tol = 0.0 if self._held is not None else V0_TOLERANCE
+        self._stack.set_course(float(psi), self._drift(b), float(U), v0_tolerance=tol)
         self._interval = (k, f)
         if self.course_log is not None:
             self.course_log.append((self.t, float(U), float(b), math.degrees(psi)))

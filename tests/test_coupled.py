@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from hydro.coupled import SteeredShipSimulation, speed_weights
+from hydro.coupled import V0_TOLERANCE, SteeredShipSimulation, speed_weights
 from hydro.manoeuvring import seakeeping_inputs
 from hydro.timedomain.simulation import RegularWaveSpec, ShipSimulation, load_model_data
 from tests.conftest import build_small_table
@@ -135,10 +135,13 @@ def _steady_amplitudes(t, series, omega_e, t_from):
 RAMP, DURATION, FIT_FROM = 200.0, 900.0, 500.0
 
 
-def _held_run(sim, U, beta0_deg, period, duration=DURATION, chi_deg=90.0, ramp=RAMP):
+def _held_run(sim, U, beta0_deg, period, duration=DURATION, chi_deg=90.0, ramp=RAMP, hold_after_waves=False):
     x = _held_state(sim, U, beta0_deg)
-    sim.hold_mean_course(x)
+    if not hold_after_waves:
+        sim.hold_mean_course(x)
     sim.set_waves(RegularWaveSpec(1.0, period, direction_deg=(0.0 - chi_deg) % 360.0), ramp_s=ramp)
+    if hold_after_waves:            # (a new sea state re-discretises every model at its V0 itself)
+        sim.hold_mean_course(x)
     n = int(duration / 0.1)
     t = np.empty(n)
     q = np.empty((n, 5))
@@ -148,13 +151,21 @@ def _held_run(sim, U, beta0_deg, period, duration=DURATION, chi_deg=90.0, ramp=R
     return t, q
 
 
-def test_held_course_at_a_table_speed_is_the_single_speed_model(steered, multi_speed_path):
+@pytest.mark.parametrize("beta0_deg,hold_after_waves", [(-5.0, False), (-0.5, True)])
+def test_held_course_at_a_table_speed_is_the_single_speed_model(steered, multi_speed_path, beta0_deg,
+                                                                hold_after_waves):
+    """A held course at a table speed is that speed's model alone, to rounding: also when the course is held in a
+    sea already set at a drift whose V0 differs by less than twice V0_TOLERANCE from the discretisation's (a held
+    course is discretised at its own V0, not ahead of it)."""
     sim = _fresh(steered)
     U = float(sim.speeds[1])
-    t, q = _held_run(sim, U, -5.0, 11.6, duration=120.0, ramp=20.0)
+    assert 2 * V0_TOLERANCE > U * math.radians(0.5) > V0_TOLERANCE
+    t, q = _held_run(sim, U, beta0_deg, 11.6, duration=120.0, ramp=20.0, hold_after_waves=hold_after_waves)
     assert np.allclose(sim.weights, [0.0, 1.0, 0.0])
+    for s in sim.wave_models:
+        assert s.model._v0_discretised == s.model.V0
     data = load_model_data(multi_speed_path, fn_index=1)
-    ref = ShipSimulation(data.tables, data.memory, dt=0.1, fn_index=1, heading_deg=0.0, beta0_deg=-5.0)
+    ref = ShipSimulation(data.tables, data.memory, dt=0.1, fn_index=1, heading_deg=0.0, beta0_deg=beta0_deg)
     ref.set_waves(RegularWaveSpec(1.0, 11.6, direction_deg=270.0), ramp_s=20.0)
     qr = np.array([ref.advance_to(0.1 * (k + 1)).motions for k in range(t.size)])
     assert np.max(np.abs(q - qr)) <= 1e-9 * np.max(np.abs(qr))
