@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 
+from hydro.compiled import COMPILED
 from hydro.coupled import V0_TOLERANCE, SteeredShipSimulation, speed_weights
 from hydro.manoeuvring import seakeeping_inputs
 from hydro.timedomain.simulation import RegularWaveSpec, ShipSimulation, load_model_data
@@ -374,6 +375,7 @@ def test_the_speeds_stepped_together_equal_each_model_stepping_by_itself(multi_s
     assert np.all(np.abs(a - b).max(axis=0) <= 1e-9 * scale), np.abs(a - b).max(axis=0) / scale
 
 
+@pytest.mark.skipif(not COMPILED, reason="the fused step is taken with compiled kernels only (HYDRO_JIT=0 is set)")
 def test_the_fused_step_equals_the_parts_and_hands_the_models_back(multi_speed_path):
     """SteeredShipSimulation._fused_step (one kernel call per step, the models' state kept by the stack between
     steps) against the parts of a step one after the other (_apply_course, _step_manoeuvring, ModelStack.step):
