@@ -678,10 +678,13 @@ class ShipMotionModel:
             return self._elevation[1]  # computed with the force of the last steady step
         return float(np.sum(self._amplitudes(self.t) * np.cos(self._phase)))
 
-    def accelerations(self) -> np.ndarray:
+    def accelerations(self, state: np.ndarray | None = None, force: np.ndarray | None = None) -> np.ndarray:
         """q_dd (sway, heave, roll, pitch, yaw accelerations) at the present time: the equation of motion's right-hand
-        side, (Ac s + Bc F(t))[5:10] with the exciting force F(t) of this instant (section 3)."""
-        return (self._Ac[5:10] @ self.state + self._Bc[5:10] @ self._F_prev).copy()
+        side, (Ac s + Bc F(t))[5:10] with the exciting force F(t) of this instant (section 3); of a given state s and
+        force F instead of the model's own (a caller that keeps them, hydro.timedomain.stack)."""
+        s = self.state if state is None else state
+        F = self._F_prev if force is None else force
+        return (self._Ac[5:10] @ s + self._Bc[5:10] @ F).copy()
 
     def outputs(self) -> ModelOutputs:
         q = self.state[0:5]

@@ -128,14 +128,14 @@ def _rotated_wave_forces(phase0, z0, omega, k_cos, k_sin, rot, vn, ve, h, amp, s
     phasors into z; the same F. Returns False, writing nothing, when a component has left its cell. A phasor
     carried over m steps differs from e^{i theta} by ~m x 1e-16."""
     n = phase0.shape[0]
+    w = np.empty(n)
     for k in range(n):
-        w = slope[k] * psi + offset[k]
-        if not (w >= 0.0 and w <= 1.0):
+        w[k] = slope[k] * psi + offset[k]
+        if not (w[k] >= 0.0 and w[k] <= 1.0):
             return False
     cp, sp = math.cos(psi), math.sin(psi)
     br = np.empty(n)
     bi = np.empty(n)
-    w = np.empty(n)
     tau = np.empty(n)
     for k in range(n):
         eps = h * (vn * k_cos[k] + ve * k_sin[k])
@@ -154,7 +154,6 @@ def _rotated_wave_forces(phase0, z0, omega, k_cos, k_sin, rot, vn, ve, h, amp, s
         zi = z0[0, k] * ai + z0[1, k] * ar
         z[0, k], z[1, k] = zr, zi
         br[k], bi[k] = amp[k] * zr, amp[k] * zi
-        w[k] = slope[k] * psi + offset[k]
         tau[k] = V0_over_g * (omega[k] + U * (cp * k_cos[k] + sp * k_sin[k]))
     _force_sum(br, bi, w, tau, RT, coef, F)
     return True
@@ -559,14 +558,12 @@ class ModelStack:
         if live is None:
             return np.stack([m.accelerations() for m in self.models])
         n = self._n
-        return np.stack([m._Ac[5:10] @ live.X[k, :m.state.size] + m._Bc[5:10] @ live.X[k, n:n + 5]
+        return np.stack([m.accelerations(live.X[k, :m.state.size], live.X[k, n:n + 5])
                          for k, m in enumerate(self.models)])
 
-    def blend(self, weights: np.ndarray, values=None) -> np.ndarray:
-        """sum_k weights_k values_k over the models (the speed interpolation of a steered ship): values a list of
-        one array per model, by default each model's (q, qd), (10,)."""
-        if values is not None:
-            return weights @ np.stack(values)
+    def blend(self, weights: np.ndarray) -> np.ndarray:
+        """sum_k weights_k (q, qd)_k over the models, (10,): the speed interpolation of a steered ship's
+        wave-frequency motion (of any other per-model quantity: weights @ that quantity stacked, e.g. accelerations)."""
         if self._live is not None:
             return weights @ self._live.X[:, :10]
         S = self._S
