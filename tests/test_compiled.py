@@ -101,10 +101,12 @@ def test_the_stack_kernels_equal_their_interpreted_source():
 
     # the phasors carried along (the fused step's form): the same phases and forces as evaluating e^{i theta}, with
     # the course's part of the phase step both within the series' range and beyond it (cos and sin)
-    for k_scale in (1.0, 30.0):
+    eps1 = np.abs(args["h"] * (args["vn"] * args["k_cos"] + args["ve"] * args["k_sin"])).max()
+    edge = 0.98 * stack.SERIES_ROTATION_MAX / eps1          # the series up to the edge of its range
+    for k_scale in (1.0, edge, 30.0):
         kw = dict(args, k_cos=args["k_cos"] * k_scale, k_sin=args["k_sin"] * k_scale)
         eps = kw["h"] * (kw["vn"] * kw["k_cos"] + kw["ve"] * kw["k_sin"])
-        assert (np.abs(eps).max() <= stack.SERIES_ROTATION_MAX) == (k_scale == 1.0)
+        assert (np.abs(eps).max() <= stack.SERIES_ROTATION_MAX) == (k_scale < 30.0)
         ph_t, F_t = np.empty(nc), np.empty(5 * K + 1)
         assert stack._wave_forces(**kw, phase=ph_t, F=F_t)
         z0 = np.array([np.cos(kw["phase0"]), np.sin(kw["phase0"])])
